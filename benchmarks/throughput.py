@@ -1,0 +1,105 @@
+"""Env steps per second of stock SB3 SAC, METRA and FoG on HalfCheetah at METRA's schedule.
+
+All three use the same networks (``--width`` x 2 for actor, critics and phi), batch 256 and METRA's
+schedule: 8 trajectories of 200 steps, then 50 gradient steps. SAC runs on the raw
+``sb3_fog/HalfCheetah-v0``; METRA and FoG on it wrapped in ``FoGWrapper`` (4-D continuous skills),
+FoG with the paper's "not flipped" state score. After a warm-up epoch, chunks of ``--epochs`` epochs
+are timed in turn (SAC, METRA, FoG, SAC, ...) for ``--repeats`` rounds, so that machine noise hits all
+three alike; the median chunk gives the steps per second. Writes ``benchmarks/results/throughput.json``.
+
+    python benchmarks/throughput.py --width 1024 256 --epochs 2 --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import SAC
+
+from sb3_fog import METRA, FoG, FoGWrapper
+from sb3_fog.envs import HALFCHEETAH_ID
+from sb3_fog.scores import halfcheetah_not_flipped
+
+RESULTS = Path(__file__).parent / "results" / "throughput.json"
+EPOCH = 8 * 200
+
+
+def build(method: str, width: int, seed: int):
+    schedule = {
+        "learning_starts": EPOCH,
+        "batch_size": 256,
+        "train_freq": (8, "episode"),
+        "gradient_steps": 50,
+        "learning_rate": 1e-4,
+        "seed": seed,
+        "device": "cpu",
+        "policy_kwargs": {"net_arch": [width, width]},
+    }
+    if method == "sac":
+        return SAC("MlpPolicy", gym.make(HALFCHEETAH_ID), **schedule)
+    score = halfcheetah_not_flipped(alpha=0.0) if method == "fog" else None
+    env = FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=score)
+    algorithm = FoG if method == "fog" else METRA
+    return algorithm("MlpPolicy", env, phi_net_arch=(width, width), **schedule)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--width", type=int, nargs="+", default=[1024, 256])
+    parser.add_argument("--epochs", type=int, default=2, help="epochs per timed chunk")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    th.set_num_threads(args.threads)
+    methods = ("sac", "metra", "fog")
+    results = {}
+    for width in args.width:
+        models = {method: build(method, width, seed=0) for method in methods}
+        for model in models.values():  # warm-up: the random-action epoch and the first training
+            model.learn(2 * EPOCH)
+        chunks: dict[str, list[float]] = {method: [] for method in methods}
+        for _ in range(args.repeats):
+            for method, model in models.items():
+                start_steps, start = model.num_timesteps, time.perf_counter()
+                model.learn(args.epochs * EPOCH, reset_num_timesteps=False)
+                chunks[method].append((model.num_timesteps - start_steps) / (time.perf_counter() - start))
+        fps = {method: float(np.median(values)) for method, values in chunks.items()}
+        results[str(width)] = {
+            "steps_per_second": fps,
+            "all_chunks": chunks,
+            "metra_over_sac": fps["metra"] / fps["sac"],
+            "fog_over_metra": fps["fog"] / fps["metra"],
+        }
+        print(json.dumps({"width": width, **results[str(width)]}), flush=True)
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(
+        json.dumps(
+            {
+                "command": f"python benchmarks/throughput.py --width {' '.join(map(str, args.width))} "
+                f"--epochs {args.epochs} --repeats {args.repeats} --threads {args.threads}",
+                "machine": f"{platform.processor() or platform.machine()}, {args.threads} torch thread(s)",
+                "date": time.strftime("%Y-%m-%d"),
+                "results": results,
+            },
+            indent=2,
+        )
+    )
+    print("\n| networks | SAC steps/s | METRA steps/s | FoG steps/s | METRA / SAC | FoG / METRA |")
+    print("|---|---|---|---|---|---|")
+    for width, result in results.items():
+        fps = result["steps_per_second"]
+        print(
+            f"| 2 x {width} | {fps['sac']:.0f} | {fps['metra']:.0f} | {fps['fog']:.0f} | "
+            f"{result['metra_over_sac']:.2f} | {result['fog_over_metra']:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+"""sb3_fog: FoG (Foundation-model Guided skill discovery) on METRA, as a Stable-Baselines3 plugin."""
+
+from sb3_fog import envs  # noqa: F401  (registers the sb3_fog/ env ids)
+from sb3_fog.buffers import SkillReplayBuffer
+from sb3_fog.evaluation import SkillEvaluation, evaluate_skills, rollout_skills
+from sb3_fog.fog import FoG, MetraPolicy
+from sb3_fog.metra import METRA
+from sb3_fog.phi import MetraPhi
+from sb3_fog.scores import Score, ScoreError, StateScore
+from sb3_fog.skills import ContinuousSkills, DiscreteSkills, SkillSpace
+from sb3_fog.wrappers import FoGWrapper, SkillObservation, SkillReward, StateScoring
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "METRA",
+    "ContinuousSkills",
+    "DiscreteSkills",
+    "FoG",
+    "FoGWrapper",
+    "MetraPhi",
+    "MetraPolicy",
+    "Score",
+    "ScoreError",
+    "SkillEvaluation",
+    "SkillObservation",
+    "SkillReplayBuffer",
+    "SkillReward",
+    "SkillSpace",
+    "StateScore",
+    "StateScoring",
+    "evaluate_skills",
+    "rollout_skills",
+]

@@ -1,0 +1,116 @@
+"""A short demo on the embedded point environment: METRA vs FoG ("stay north") vs random actions.
+
+Run ``python -m sb3_fog.demo`` (or ``make demo``). It trains METRA and FoG with a "stay in the
+north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic skills of each and of a
+random policy, prints state coverage and the share of coverage in the north, and writes a figure of
+the skills' trajectories to ``demo_skills.png``. The same function backs the learning benchmark
+(``benchmarks/learning_point.py``) at a larger budget.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+from sb3_fog.envs import POINT_ID
+from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.fog import FoG
+from sb3_fog.metra import METRA
+from sb3_fog.scores import point_north
+from sb3_fog.wrappers import FoGWrapper
+
+METHODS = ("random", "metra", "fog")
+
+
+def north(cells: np.ndarray) -> np.ndarray:
+    return cells[:, 1] > 0.0
+
+
+@dataclass
+class PointRun:
+    method: str
+    seed: int
+    timesteps: int
+    seconds: float
+    evaluation: SkillEvaluation
+
+
+def train_point(method: str, seed: int, timesteps: int, net_width: int = 256) -> PointRun:
+    """Train ``method`` ("random", "metra" or "fog") on the point env and evaluate 48 skills.
+
+    METRA's schedule (8 trajectories, then 50 gradient steps) and hyperparameters, except smaller
+    networks (``net_width`` x 2 instead of 1024 x 2) and ``learning_starts`` of 2,000 transitions,
+    to fit a CPU budget.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    th.manual_seed(seed)
+    score = point_north(alpha=0.0) if method == "fog" else None
+    env = FoGWrapper(gym.make(POINT_ID), skill_dim=2, score=score, seed=seed)
+    start = time.perf_counter()
+    model = None
+    if method != "random":
+        algorithm = FoG if method == "fog" else METRA
+        model = algorithm(
+            "MlpPolicy",
+            env,
+            learning_starts=2_000,
+            policy_kwargs={"net_arch": [net_width, net_width]},
+            phi_net_arch=(net_width, net_width),
+            seed=seed,
+            device="cpu",
+        )
+        model.learn(timesteps)
+    seconds = time.perf_counter() - start
+    evaluation = evaluate_skills(model, env, n_skills=48, region=north, seed=1000 + seed)
+    return PointRun(method, seed, timesteps, seconds, evaluation)
+
+
+def plot_runs(runs: list[PointRun], path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(runs), figsize=(4 * len(runs), 4), squeeze=False)
+    for axis, run in zip(axes[0], runs):
+        for trajectory in run.evaluation.trajectories:
+            # colour = the skill's direction, so that similar skills look alike
+            angle = np.arctan2(trajectory.skill[1], trajectory.skill[0])
+            axis.plot(trajectory.states[:, 0], trajectory.states[:, 1], color=plt.cm.hsv((angle + np.pi) / (2 * np.pi)))
+        axis.axhline(0.0, color="grey", lw=0.8, ls="--")
+        axis.set_title(
+            f"{run.method}: coverage {run.evaluation.state_coverage}, north {run.evaluation.region_share:.0%}"
+        )
+        axis.set_aspect("equal", adjustable="datalim")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--timesteps", type=int, default=12_000, help="env steps per method")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="demo_skills.png", help="where to write the figure")
+    args = parser.parse_args(argv)
+    th.set_num_threads(1)  # small MLPs: 1 thread is much faster than 2 on small CPUs
+    runs = []
+    for method in METHODS:
+        run = train_point(method, args.seed, args.timesteps)
+        runs.append(run)
+        print(
+            f"{method:>6}: state coverage {run.evaluation.state_coverage:4d} cells, "
+            f"share in the north {run.evaluation.region_share:6.1%}, {run.seconds:6.1f} s"
+        )
+    plot_runs(runs, args.out)
+    print(f"skills plotted to {args.out}")
+
+
+if __name__ == "__main__":
+    main()

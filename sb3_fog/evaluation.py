@@ -1,0 +1,140 @@
+"""Roll out evaluation skills and measure them (METRA: 48 deterministic skills)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.metrics import Region, flip_percentage, region_share, state_coverage
+
+
+class Predictor(Protocol):
+    def predict(self, observation: np.ndarray, deterministic: bool = ...) -> tuple[np.ndarray, Any]: ...
+
+
+@dataclass
+class SkillTrajectory:
+    """One evaluation rollout: the skill, the raw states (start included), scores and task rewards."""
+
+    skill: np.ndarray
+    states: np.ndarray
+    scores: np.ndarray
+    task_rewards: np.ndarray
+
+
+@dataclass
+class SkillEvaluation:
+    """Metrics of a set of evaluation rollouts (definitions in :mod:`sb3_fog.metrics`)."""
+
+    trajectories: list[SkillTrajectory]
+    state_coverage: int
+    flip_percentage: float | None
+    region_share: float | None
+    mean_score: float
+    mean_episode_length: float
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def metrics(self) -> dict[str, float]:
+        values: dict[str, float | None] = {
+            "state_coverage": self.state_coverage,
+            "flip_percentage": self.flip_percentage,
+            "region_share": self.region_share,
+            "mean_score": self.mean_score,
+            "mean_episode_length": self.mean_episode_length,
+        }
+        return {key: float(value) for key, value in {**values, **self.extra}.items() if value is not None}
+
+
+def rollout_skills(
+    model: Predictor | None,
+    env: gym.Env,
+    skills: np.ndarray,
+    deterministic: bool = True,
+    seed: int = 0,
+) -> list[SkillTrajectory]:
+    """Run one episode per skill with the skill fixed (``model=None``: uniform random actions).
+
+    :param model: anything with SB3's ``predict`` (a trained SAC / FoG), or ``None``.
+    :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env (not vectorised).
+    :param skills: shape ``(n, D)``.
+    :param deterministic: use the policy's mean action (METRA's evaluation).
+    :param seed: episode ``i`` is reset with seed ``seed + i``.
+    """
+    set_skill: Callable[[np.ndarray | None], None] = env.get_wrapper_attr("set_skill")
+    action_rng = np.random.default_rng(seed)
+    trajectories = []
+    try:
+        for index, skill in enumerate(skills):
+            set_skill(skill)
+            obs, info = env.reset(seed=seed + index)
+            states, scores, rewards = [info["state"]], [], []
+            done = False
+            while not done:
+                if model is None:
+                    low, high = env.action_space.low, env.action_space.high
+                    action = action_rng.uniform(low, high).astype(env.action_space.dtype)
+                else:
+                    action, _ = model.predict(obs, deterministic=deterministic)
+                obs, _, terminated, truncated, info = env.step(action)
+                states.append(info["state"])
+                scores.append(info.get("score", 1.0))
+                rewards.append(info.get("task_reward", 0.0))
+                done = terminated or truncated
+            trajectories.append(
+                SkillTrajectory(np.asarray(skill), np.stack(states), np.asarray(scores), np.asarray(rewards))
+            )
+    finally:
+        set_skill(None)
+    return trajectories
+
+
+def evaluate_skills(
+    model: Predictor | None,
+    env: gym.Env,
+    n_skills: int = 48,
+    layout: StateLayout | None = None,
+    region: Region | None = None,
+    deterministic: bool = True,
+    seed: int = 0,
+) -> SkillEvaluation:
+    """Roll out ``n_skills`` evaluation skills and compute the metrics.
+
+    Continuous skill spaces use ``n_skills`` fresh unit skills (drawn with ``seed``), discrete ones
+    round-robin one-hots, as METRA evaluates.
+
+    Example::
+
+        >>> import gymnasium as gym
+        >>> from sb3_fog import FoGWrapper
+        >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
+        >>> result = evaluate_skills(None, env, n_skills=4, region=lambda cells: cells[:, 1] > 0)
+        >>> result.state_coverage > 0
+        True
+
+    :param model: the policy (``None``: uniform random actions, a baseline).
+    :param env: a FoGWrapper-wrapped env.
+    :param n_skills: number of evaluation skills (METRA: 48).
+    :param layout: where position and pitch lie in the raw state; looked up for registered ids.
+    :param region: a vectorised predicate on cell centres; gives :attr:`SkillEvaluation.region_share`.
+    :param deterministic: mean actions.
+    :param seed: seed of the skills and of the episode resets.
+    """
+    layout = layout or layout_of(env)
+    skills = env.get_wrapper_attr("skill_space").evaluation_skills(n_skills, np.random.default_rng(seed))
+    trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed)
+    positions = [t.states[:, list(layout.position_dims)] for t in trajectories]
+    flips = None
+    if layout.pitch_dim is not None:
+        flips = flip_percentage([t.states[:, layout.pitch_dim] for t in trajectories])
+    return SkillEvaluation(
+        trajectories=trajectories,
+        state_coverage=state_coverage(positions),
+        flip_percentage=flips,
+        region_share=region_share(positions, region) if region is not None else None,
+        mean_score=float(np.mean(np.concatenate([t.scores for t in trajectories]))),
+        mean_episode_length=float(np.mean([len(t.scores) for t in trajectories])),
+    )

@@ -1,0 +1,319 @@
+"""FoG: METRA skill discovery with foundation-model score re-weighting, as a SB3 ``SAC`` subclass."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Sequence, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import SAC
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.common.vec_env import VecEnv
+from torch.nn import functional as F
+
+from sb3_fog.buffers import SkillReplayBuffer, SkillReplayBufferSamples
+from sb3_fog.fog.policies import MetraPolicy
+from sb3_fog.phi import MetraPhi
+from sb3_fog.skills import SkillSpace
+
+SelfFoG = TypeVar("SelfFoG", bound="FoG")
+
+
+def skill_space_of(env: VecEnv) -> SkillSpace:
+    """The skill space of a FoGWrapper-wrapped (vectorised) env, or a clear error."""
+    try:
+        skill_spaces = env.get_attr("skill_space")
+    except AttributeError as error:
+        raise TypeError(
+            "FoG/METRA train on environments wrapped in sb3_fog.FoGWrapper (it draws the skills and "
+            "scores the states); wrap your env: FoG('MlpPolicy', FoGWrapper(gym.make(...), skill_dim=...))"
+        ) from error
+    if any(space != skill_spaces[0] for space in skill_spaces):
+        raise ValueError(f"all envs must share one skill space, got {skill_spaces}")
+    return skill_spaces[0]
+
+
+class FoG(SAC):
+    """Foundation-model Guided skill discovery (FoG) on METRA, as faithful to the official code.
+
+    The policy is SAC on ``[s, z]``. Every gradient step (CleanRL-style, all in :meth:`train`):
+
+    1. sample a minibatch (observations hold the skill; the buffer holds each transition's score);
+    2. phi step on METRA's objective, then lambda step (paper eqs. 3-4, :mod:`sb3_fog.phi`);
+    3. relabel rewards with the UPDATED phi: ``r = f(s') (phi(s') - phi(s))^T z`` (eqs. 5-6);
+    4. twin-Q step, 5. actor step, 6. entropy-coefficient step, 7. Polyak update of the target Q.
+
+    Defaults are METRA's: Adam 1e-4 everywhere, batch 256, gamma 0.99, tau 5e-3, 2 x 1024 networks
+    (tanh actor, ReLU critics and phi), alpha starting at 0.01 with target entropy ``-dim(A)/2``,
+    epochs of 8 trajectories then 50 gradient steps, training from 10,000 transitions, lambda
+    starting at 30 with slack 1e-3, the last step of each trajectory stored as terminal.
+
+    Example::
+
+        >>> import gymnasium as gym
+        >>> from sb3_fog import FoG, FoGWrapper
+        >>> from sb3_fog.scores import point_north
+        >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north())
+        >>> model = FoG("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [64, 64]},
+        ...             phi_net_arch=(64, 64)).learn(800)
+
+    :param policy: ``"MlpPolicy"`` (METRA's networks) or a ``SACPolicy`` class.
+    :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env (or a VecEnv of them).
+    :param learning_rate: Adam learning rate of policy, Q, alpha, phi and lambda (METRA: 1e-4).
+    :param buffer_size: replay buffer size (METRA: 1e6 for states).
+    :param learning_starts: transitions collected before the first gradient step (METRA: 10,000).
+    :param batch_size: minibatch size (METRA: 256).
+    :param tau: Polyak coefficient (METRA: 5e-3).
+    :param gamma: discount (METRA: 0.99).
+    :param train_freq: collect this much between trainings (METRA: 8 trajectories).
+    :param gradient_steps: gradient steps per training (METRA: 50 for states, 200 for pixels).
+    :param ent_coef: entropy coefficient; ``"auto_0.01"`` learns it from 0.01 (METRA).
+    :param target_entropy: ``"metra"`` for ``-dim(A)/2``, ``"auto"`` for SB3's ``-dim(A)``, or a float.
+    :param target_update_interval: gradient steps between target updates.
+    :param phi_net_arch: hidden widths of phi (METRA: 1024, 1024).
+    :param phi_learning_rate: learning rate of phi; ``None`` uses ``learning_rate``.
+    :param dual_learning_rate: learning rate of log lambda; ``None`` uses ``learning_rate``.
+    :param initial_lambda: lambda at the start (METRA: 30).
+    :param dual_slack: slack epsilon of the temporal-distance constraint (METRA: 1e-3).
+    :param terminal_on_timeout: store the last transition of a trajectory as terminal, no bootstrap
+        (METRA's code); ``False`` treats time limits as SB3 does (bootstrap through them).
+    :param replay_buffer_kwargs: extra arguments of :class:`sb3_fog.buffers.SkillReplayBuffer`.
+    Other parameters are SB3 ``SAC``'s.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MetraPolicy}
+
+    def __init__(
+        self,
+        policy: str | type[MetraPolicy],
+        env: GymEnv | str | None,
+        learning_rate: float | Schedule = 1e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 10_000,
+        batch_size: int = 256,
+        tau: float = 5e-3,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = (8, "episode"),
+        gradient_steps: int = 50,
+        ent_coef: str | float = "auto_0.01",
+        target_entropy: str | float = "metra",
+        target_update_interval: int = 1,
+        phi_net_arch: Sequence[int] = (1024, 1024),
+        phi_learning_rate: float | None = None,
+        dual_learning_rate: float | None = None,
+        initial_lambda: float = 30.0,
+        dual_slack: float = 1e-3,
+        terminal_on_timeout: bool = True,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        use_sde_at_warmup: bool = False,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        buffer_kwargs = {"handle_timeout_termination": not terminal_on_timeout, **(replay_buffer_kwargs or {})}
+        super().__init__(
+            policy,
+            env,  # type: ignore[arg-type]
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            replay_buffer_class=SkillReplayBuffer,
+            replay_buffer_kwargs=buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            ent_coef=ent_coef,
+            target_update_interval=target_update_interval,
+            target_entropy=target_entropy,
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            use_sde_at_warmup=use_sde_at_warmup,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        self.phi_net_arch = tuple(phi_net_arch)
+        self.phi_learning_rate = phi_learning_rate
+        self.dual_learning_rate = dual_learning_rate
+        self.initial_lambda = initial_lambda
+        self.dual_slack = dual_slack
+        self.terminal_on_timeout = terminal_on_timeout
+        self.phi: MetraPhi
+        if self.env is not None:
+            self.skill_space = self._attach_env(self.env)
+        if _init_setup_model:
+            self._setup_model()
+
+    # ----------------------------------------------------------------------------------- set-up
+    def _attach_env(self, env: VecEnv) -> SkillSpace:
+        skills = skill_space_of(env)
+        if not isinstance(self.observation_space, spaces.Box) or len(self.observation_space.shape) != 1:
+            raise TypeError(f"FoG needs the flat [state, skill] Box of FoGWrapper, got {self.observation_space}")
+        # The buffer relabels every reward with the current phi: the wrapper's own reward is not needed.
+        env.env_method("set_intrinsic_reward", False)
+        return skills
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        super().set_env(env, force_reset=force_reset)
+        skills = self._attach_env(self.env)  # type: ignore[arg-type]
+        if skills != self.skill_space:
+            raise ValueError(f"the new env's skills {skills} differ from the model's {self.skill_space}")
+
+    def _setup_model(self) -> None:
+        if self.target_entropy == "metra":
+            # METRA's target entropy is half of SB3's default.
+            self.target_entropy = -float(np.prod(self.action_space.shape)) / 2  # type: ignore[arg-type]
+        super()._setup_model()
+        self.phi = MetraPhi(
+            state_dim=self.state_dim,
+            skill_dim=self.skill_space.dim,
+            net_arch=tuple(self.phi_net_arch),
+            learning_rate=self.phi_learning_rate or self.lr_schedule(1),
+            dual_learning_rate=self.dual_learning_rate or self.phi_learning_rate or self.lr_schedule(1),
+            initial_lambda=self.initial_lambda,
+            slack=self.dual_slack,
+            **self._phi_kwargs(),
+        ).to(self.device)
+
+    def _phi_kwargs(self) -> dict[str, Any]:
+        """Extra :class:`MetraPhi` arguments; methods built on FoG (LSD) override this."""
+        return {}
+
+    @property
+    def state_dim(self) -> int:
+        return int(self.observation_space.shape[0]) - self.skill_space.dim  # type: ignore[index]
+
+    def split_observations(self, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """``[s, z]`` -> (s, z)."""
+        return observations[:, : self.state_dim], observations[:, self.state_dim :]
+
+    def transition_scores(self, batch: SkillReplayBufferSamples) -> th.Tensor:
+        """f(s') of each sampled transition, shape ``(B,)``; METRA overrides this with ones."""
+        return batch.scores.squeeze(-1)
+
+    def relabel_rewards(self, batch: SkillReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
+        """FoG's reward ``f(s') (phi(s') - phi(s))^T z`` of a minibatch with the CURRENT phi (eq. 6).
+
+        :return: rewards of shape ``(B, 1)`` and the scores used, shape ``(B,)``.
+        """
+        states, skills = self.split_observations(batch.observations)
+        next_states, _ = self.split_observations(batch.next_observations)
+        with th.no_grad():
+            scores = self.transition_scores(batch)
+            skill_rewards = self.phi.skill_reward(states, next_states, self.skill_space.reward_vector(skills))
+        return (scores * skill_rewards).unsqueeze(-1), scores
+
+    # ---------------------------------------------------------------------------------- training
+    def train(self, gradient_steps: int, batch_size: int = 256) -> None:
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer, self.phi.optimizer, self.phi.lambda_optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+        logs: dict[str, list[float]] = {}
+
+        for gradient_step in range(gradient_steps):
+            # 1. minibatch
+            batch: SkillReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore
+            states, skills = self.split_observations(batch.observations)
+            next_states, _ = self.split_observations(batch.next_observations)
+            reward_skills = self.skill_space.reward_vector(skills)
+
+            # 2. phi step, then lambda step (eqs. 3-4)
+            phi_stats = self.phi.update(states, next_states, reward_skills)
+
+            # 3. relabel with the updated phi: r = f(s') (phi(s') - phi(s))^T z (eqs. 5-6)
+            rewards, scores = self.relabel_rewards(batch)
+
+            if self.use_sde:
+                self.actor.reset_noise()
+            ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+
+            # 4. twin-Q step on the soft Bellman target
+            with th.no_grad():
+                next_actions, next_log_prob = self.actor.action_log_prob(batch.next_observations)
+                next_q = th.min(th.cat(self.critic_target(batch.next_observations, next_actions), dim=1), dim=1, keepdim=True)[0]
+                target_q = rewards + (1 - batch.dones) * self.gamma * (next_q - ent_coef * next_log_prob.reshape(-1, 1))
+            current_q = self.critic(batch.observations, batch.actions)
+            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in current_q)
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()  # type: ignore[union-attr]
+            self.critic.optimizer.step()
+
+            # 5. actor step against the updated critics
+            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
+            log_prob = log_prob.reshape(-1, 1)
+            q_pi = th.min(th.cat(self.critic(batch.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
+            actor_loss = (ent_coef * log_prob - q_pi).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+
+            # 6. entropy coefficient step (on log alpha, towards the target entropy)
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef_loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()
+                logs.setdefault("ent_coef_loss", []).append(ent_coef_loss.item())
+
+            # 7. target critics
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+            step_logs = {
+                "actor_loss": actor_loss.item(),
+                "critic_loss": critic_loss.item(),  # type: ignore[union-attr]
+                "ent_coef": ent_coef.item(),
+                "reward": rewards.mean().item(),
+                "score": scores.mean().item(),
+                **phi_stats,
+            }
+            for key, value in step_logs.items():
+                logs.setdefault(key, []).append(value)
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            self.logger.record(f"train/{key}", float(np.mean(values)))
+
+    # ------------------------------------------------------------------------------- save / load
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()
+        return [*state_dicts, "phi", "phi.optimizer", "phi.lambda_optimizer"], variables
+
+    def learn(  # type: ignore[override]
+        self: SelfFoG,
+        total_timesteps: int,
+        callback: Any = None,
+        log_interval: int = 4,
+        tb_log_name: str = "FoG",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfFoG:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )

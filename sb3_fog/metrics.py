@@ -1,0 +1,71 @@
+"""Skill metrics, defined exactly as in the design notes (METRA's evaluation, DoDont's safe coverage).
+
+All functions take a list of trajectories, one per evaluation skill, each an array of shape
+``(T + 1, k)``: the start state and every next state, the final next state included.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+
+Region = Callable[[np.ndarray], np.ndarray]
+
+
+def visited_cells(positions: Sequence[np.ndarray]) -> set[tuple[int, ...]]:
+    """The distinct 1x1 cells ``floor(position)`` visited by any trajectory."""
+    cells: set[tuple[int, ...]] = set()
+    for trajectory in positions:
+        trajectory = np.asarray(trajectory, dtype=np.float64)
+        if trajectory.ndim == 1:
+            trajectory = trajectory[:, None]
+        cells.update(map(tuple, np.floor(trajectory).astype(np.int64).tolist()))
+    return cells
+
+
+def state_coverage(positions: Sequence[np.ndarray]) -> int:
+    """State coverage: the number of distinct cells ``floor(x, y)`` (or ``floor(x)``) visited."""
+    return len(visited_cells(positions))
+
+
+def _cells_in(cells: set[tuple[int, ...]], region: Region) -> int:
+    if not cells:
+        return 0
+    # A cell belongs to a region when its centre does.
+    centres = np.array(sorted(cells), dtype=np.float64) + 0.5
+    return int(np.count_nonzero(region(centres)))
+
+
+def region_coverage(positions: Sequence[np.ndarray], region: Region) -> int:
+    """Coverage restricted to the cells whose centre satisfies ``region`` (a vectorised predicate)."""
+    return _cells_in(visited_cells(positions), region)
+
+
+def region_share(positions: Sequence[np.ndarray], region: Region) -> float:
+    """Share of the visited cells that lie in ``region`` (0 when nothing was visited).
+
+    Example: ``region_share(trajs, lambda c: c[:, 1] > 0)`` is the share of coverage in the north.
+    """
+    cells = visited_cells(positions)
+    return _cells_in(cells, region) / len(cells) if cells else 0.0
+
+
+def safe_state_coverage(positions: Sequence[np.ndarray], safe: Region) -> int:
+    """DoDont's safe state coverage: covered cells in the safe region minus those outside it."""
+    cells = visited_cells(positions)
+    safe_cells = _cells_in(cells, safe)
+    return safe_cells - (len(cells) - safe_cells)
+
+
+def is_flipped(pitch: np.ndarray) -> np.ndarray:
+    """Upside down: ``cos(pitch) < 0``. Compare the cosine, not the angle: the hinge is unlimited."""
+    return np.cos(np.asarray(pitch, dtype=np.float64)) < 0.0
+
+
+def flip_percentage(pitches: Sequence[np.ndarray]) -> float:
+    """Percentage (0-100) of trajectories whose torso is upside down at any step."""
+    if len(pitches) == 0:
+        raise ValueError("flip_percentage needs at least one trajectory")
+    flipped = [bool(is_flipped(pitch).any()) for pitch in pitches]
+    return 100.0 * float(np.mean(flipped))

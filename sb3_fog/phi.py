@@ -1,0 +1,165 @@
+"""phi and its dual multiplier: METRA's representation objective (paper eqs. 3-5).
+
+The official METRA code differs from the paper's notation in three places, all followed here:
+
+* the temporal-distance constraint uses the MEAN over latent dims of ``(phi(s') - phi(s))^2``,
+  not the norm: ``penalty = min(eps, 1 - mean_d (phi(s') - phi(s))_d^2)``;
+* lambda is stored as ``log lambda`` (initial lambda 30) and its loss is
+  ``log_lambda * mean(penalty.detach())``: a violated constraint (negative penalty) raises lambda;
+* phi's objective uses ``lambda.detach()``: ``r_skill + lambda * penalty``, maximised.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Sequence
+
+import torch as th
+from torch import nn
+from torch.nn.utils.parametrizations import spectral_norm
+
+
+class PhiLosses(NamedTuple):
+    """What one evaluation of METRA's objective gives."""
+
+    phi_loss: th.Tensor  #: minus the mean of r_skill + lambda * penalty (to minimise)
+    lambda_loss: th.Tensor  #: log_lambda * mean(penalty), penalty detached
+    skill_reward: th.Tensor  #: (phi(s') - phi(s))^T z per transition (not detached)
+    penalty: th.Tensor  #: min(eps, 1 - mean((phi(s') - phi(s))^2)) per transition
+
+
+def metra_losses(
+    phi_states: th.Tensor,
+    phi_next_states: th.Tensor,
+    reward_skills: th.Tensor,
+    log_lambda: th.Tensor,
+    slack: float = 1e-3,
+) -> PhiLosses:
+    """METRA's phi and lambda losses for a minibatch (paper eqs. 3-4, as the official code does).
+
+    :param phi_states: phi(s), shape ``(B, D)``.
+    :param phi_next_states: phi(s'), shape ``(B, D)``.
+    :param reward_skills: the skill vectors of the reward (centred one-hot for discrete skills).
+    :param log_lambda: the scalar log of the dual multiplier.
+    :param slack: the slack epsilon of the constraint.
+    """
+    delta = phi_next_states - phi_states
+    skill_reward = (delta * reward_skills).sum(dim=-1)  # eq. 5
+    penalty = th.clamp(1.0 - delta.pow(2).mean(dim=-1), max=slack)  # min(eps, d(s, s') - ...), mean over dims
+    phi_objective = skill_reward + log_lambda.exp().detach() * penalty  # eq. 3
+    lambda_loss = log_lambda * penalty.detach().mean()  # eq. 4
+    return PhiLosses(-phi_objective.mean(), lambda_loss, skill_reward, penalty)
+
+
+def build_mlp(in_dim: int, out_dim: int, net_arch: Sequence[int], activation_fn: type[nn.Module]) -> nn.Sequential:
+    """A plain MLP: ``in -> [Linear, activation] * len(net_arch) -> Linear -> out``."""
+    layers: list[nn.Module] = []
+    last = in_dim
+    for width in net_arch:
+        layers += [nn.Linear(last, width), activation_fn()]
+        last = width
+    layers.append(nn.Linear(last, out_dim))
+    return nn.Sequential(*layers)
+
+
+class MetraPhi(nn.Module):
+    """The state representation phi: S -> R^D with its dual multiplier and optimisers.
+
+    One module serves both training paths: :class:`sb3_fog.wrappers.SkillReward` trains it online
+    from the transitions it sees, and :class:`sb3_fog.FoG` trains it from replayed minibatches and
+    relabels rewards with it. It is an ``nn.Module`` so that SB3's ``save``/``load`` stores it; its
+    two Adam optimisers are attributes (``optimizer``, ``lambda_optimizer``) like a SB3 policy's.
+
+    Example::
+
+        >>> phi = MetraPhi(state_dim=2, skill_dim=2, net_arch=(32, 32))
+        >>> s, s_next, z = th.zeros(8, 2), th.ones(8, 2), th.ones(8, 2) / 2 ** 0.5
+        >>> stats = phi.update(s, s_next, z)
+        >>> sorted(stats)
+        ['lambda', 'lambda_loss', 'penalty', 'phi_loss', 'skill_reward']
+
+    :param state_dim: size of the (flat) state phi reads.
+    :param skill_dim: D, the size of phi's output and of the skills.
+    :param net_arch: hidden layer widths (METRA: 1024, 1024).
+    :param activation_fn: hidden activation (METRA: ReLU).
+    :param learning_rate: Adam learning rate of phi (METRA: 1e-4).
+    :param dual_learning_rate: Adam learning rate of log lambda (METRA: the same 1e-4).
+    :param initial_lambda: lambda at the start (METRA: 30).
+    :param slack: the constraint's slack epsilon (METRA: 1e-3).
+    :param use_dual: train with the dual constraint (METRA). ``False`` drops the penalty from
+        phi's objective and freezes lambda, as LSD does.
+    :param spectral_normalization: wrap every linear layer in spectral normalisation (LSD's
+        1-Lipschitz phi).
+    """
+
+    def __init__(
+        self,
+        state_dim: int,
+        skill_dim: int,
+        net_arch: Sequence[int] = (1024, 1024),
+        activation_fn: type[nn.Module] = nn.ReLU,
+        learning_rate: float = 1e-4,
+        dual_learning_rate: float | None = None,
+        initial_lambda: float = 30.0,
+        slack: float = 1e-3,
+        use_dual: bool = True,
+        spectral_normalization: bool = False,
+    ) -> None:
+        super().__init__()
+        if initial_lambda <= 0:
+            raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
+        self.state_dim = int(state_dim)
+        self.skill_dim = int(skill_dim)
+        self.slack = float(slack)
+        self.use_dual = use_dual
+        self.net = build_mlp(self.state_dim, self.skill_dim, net_arch, activation_fn)
+        if spectral_normalization:
+            for index, layer in enumerate(self.net):
+                if isinstance(layer, nn.Linear):
+                    self.net[index] = spectral_norm(layer)
+        self.log_lambda = nn.Parameter(th.tensor(math.log(initial_lambda), dtype=th.float32))
+        self.optimizer = th.optim.Adam(self.net.parameters(), lr=learning_rate)
+        self.lambda_optimizer = th.optim.Adam([self.log_lambda], lr=dual_learning_rate or learning_rate)
+
+    @property
+    def lambda_value(self) -> float:
+        return float(self.log_lambda.detach().exp())
+
+    def forward(self, states: th.Tensor) -> th.Tensor:
+        return self.net(states)
+
+    def embed_pair(self, states: th.Tensor, next_states: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """phi(s) and phi(s') in one forward pass (one batched matmul instead of two)."""
+        both = self.net(th.cat([states, next_states], dim=0))
+        return both[: len(states)], both[len(states) :]
+
+    def skill_reward(self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor) -> th.Tensor:
+        """METRA's intrinsic reward ``(phi(s') - phi(s))^T z`` (eq. 5), one value per transition."""
+        phi_states, phi_next = self.embed_pair(states, next_states)
+        return ((phi_next - phi_states) * reward_skills).sum(dim=-1)
+
+    def losses(self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor) -> PhiLosses:
+        phi_states, phi_next = self.embed_pair(states, next_states)
+        losses = metra_losses(phi_states, phi_next, reward_skills, self.log_lambda, self.slack)
+        if not self.use_dual:
+            losses = losses._replace(phi_loss=-losses.skill_reward.mean())
+        return losses
+
+    def update(self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor) -> dict[str, float]:
+        """One phi step then one lambda step on a minibatch (METRA's order); returns statistics."""
+        losses = self.losses(states, next_states, reward_skills)
+        self.optimizer.zero_grad()
+        losses.phi_loss.backward()
+        self.optimizer.step()
+        if self.use_dual:
+            # The lambda loss uses the penalty of the pre-update phi, as METRA computes both together.
+            self.lambda_optimizer.zero_grad()
+            losses.lambda_loss.backward()
+            self.lambda_optimizer.step()
+        return {
+            "phi_loss": losses.phi_loss.item(),
+            "lambda_loss": losses.lambda_loss.item(),
+            "skill_reward": losses.skill_reward.mean().item(),
+            "penalty": losses.penalty.mean().item(),
+            "lambda": self.lambda_value,
+        }

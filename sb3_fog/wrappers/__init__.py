@@ -1,0 +1,8 @@
+"""Gymnasium wrappers, one job each, and FoGWrapper that stacks them."""
+
+from sb3_fog.wrappers.fog_wrapper import FoGWrapper
+from sb3_fog.wrappers.skill_observation import SkillObservation
+from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory
+from sb3_fog.wrappers.state_scoring import StateScoring
+
+__all__ = ["FoGWrapper", "SkillObservation", "SkillReward", "StateScoring", "TransitionMemory"]

@@ -1,0 +1,108 @@
+"""FoGWrapper: skills, scores and FoG's intrinsic reward for any flat-Box Gymnasium env."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_fog.phi import MetraPhi
+from sb3_fog.scores.base import Score
+from sb3_fog.skills import SkillSpace, make_skill_space
+from sb3_fog.wrappers.skill_observation import SkillObservation
+from sb3_fog.wrappers.skill_reward import SkillReward
+from sb3_fog.wrappers.state_scoring import StateScoring
+
+
+class FoGWrapper(SkillReward):
+    """Turns any Gymnasium env with a flat Box observation into a FoG skill-discovery env.
+
+    It stacks three one-job wrappers: :class:`StateScoring` (f(s') every N-th step, if a score is
+    given) -> :class:`SkillObservation` (a skill per episode, observation ``[s, z]``) ->
+    :class:`SkillReward` (reward ``f(s') (phi(s') - phi(s))^T z``, phi trained online). The result
+    works with stock SB3::
+
+        >>> import gymnasium as gym
+        >>> from stable_baselines3 import SAC
+        >>> from sb3_fog import FoGWrapper
+        >>> from sb3_fog.scores import point_north
+        >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(alpha=0.0))
+        >>> model = SAC("MlpPolicy", env, learning_starts=100).learn(200)
+
+    and with :class:`sb3_fog.FoG`, which relabels rewards itself (faithful METRA/FoG).
+
+    ``info`` carries ``state`` (raw state), ``skill``, ``score``, ``task_reward`` and
+    ``skill_reward``. :meth:`set_skill` fixes the skill for evaluation.
+
+    :param env: the environment; its observation must be a 1-D Box.
+    :param skill_dim: D, the number of skill dimensions.
+    :param discrete: one-hot skills (centred in the reward) instead of unit-sphere ones.
+    :param score: the score f(s') of reached states; ``None`` for plain METRA.
+    :param score_every: N: score every N-th state and hold it for the N-1 after.
+    :param skills: a ready skill space (overrides ``skill_dim`` and ``discrete``).
+    :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
+    :param train_phi: train phi online (the stock-SAC path).
+    :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
+    :param phi_learning_rate: Adam learning rate of the default phi and lambda.
+    :param phi_batch_size: minibatch size of online phi steps.
+    :param phi_buffer_size: recent transitions kept for online phi steps.
+    :param phi_learning_starts: transitions before the first online phi step.
+    :param phi_gradient_steps: online phi steps per env step.
+    :param device: torch device of the default phi.
+    :param seed: seed of online phi minibatch sampling.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        skill_dim: int = 2,
+        discrete: bool = False,
+        score: Score | None = None,
+        score_every: int = 1,
+        skills: SkillSpace | None = None,
+        phi: MetraPhi | None = None,
+        train_phi: bool = True,
+        phi_net_arch: Sequence[int] = (256, 256),
+        phi_learning_rate: float = 1e-4,
+        phi_batch_size: int = 256,
+        phi_buffer_size: int = 100_000,
+        phi_learning_starts: int = 1_000,
+        phi_gradient_steps: int = 1,
+        device: str = "cpu",
+        seed: int | None = None,
+    ) -> None:
+        # Recorded so that gymnasium can rebuild the whole stack (env checker, env.spec); taken first.
+        arguments = {name: value for name, value in locals().items() if name not in ("self", "env", "__class__")}
+        gym.utils.RecordConstructorArgs.__init__(self, **arguments, _disable_deepcopy=True)
+        skills = skills if skills is not None else make_skill_space(skill_dim, discrete)
+        inner: gym.Env = env
+        if score is not None:
+            inner = StateScoring(inner, score, score_every)
+        inner = SkillObservation(inner, skills)
+        if phi is None:
+            state_dim = inner.get_wrapper_attr("state_dim")
+            phi = MetraPhi(state_dim, skills.dim, net_arch=phi_net_arch, learning_rate=phi_learning_rate).to(device)
+        super().__init__(
+            inner,
+            phi,
+            train_phi=train_phi,
+            phi_batch_size=phi_batch_size,
+            phi_buffer_size=phi_buffer_size,
+            phi_learning_starts=phi_learning_starts,
+            phi_gradient_steps=phi_gradient_steps,
+            seed=seed,
+        )
+        self.score = score
+
+    @property
+    def skill_space(self) -> SkillSpace:
+        return self.env.get_wrapper_attr("skill_space")
+
+    @property
+    def state_dim(self) -> int:
+        return self.env.get_wrapper_attr("state_dim")
+
+    def set_skill(self, skill: np.ndarray | None) -> None:
+        """Fix the skill of every following episode (``None``: draw one per episode again)."""
+        self.env.get_wrapper_attr("set_skill")(skill)

@@ -1,0 +1,154 @@
+"""Replace the task reward by FoG's reward f(s') (phi(s') - phi(s))^T z, with phi trained online."""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+from sb3_fog.phi import MetraPhi
+from sb3_fog.skills import SkillSpace
+
+
+class TransitionMemory:
+    """A ring buffer of (s, s', z_reward) that phi is trained on in the online path.
+
+    :param capacity: the number of transitions kept.
+    :param state_dim: the state size.
+    :param skill_dim: the skill size.
+    """
+
+    def __init__(self, capacity: int, state_dim: int, skill_dim: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"capacity must be >= 1, got {capacity}")
+        self.states = np.zeros((capacity, state_dim), dtype=np.float32)
+        self.next_states = np.zeros((capacity, state_dim), dtype=np.float32)
+        self.reward_skills = np.zeros((capacity, skill_dim), dtype=np.float32)
+        self.capacity = capacity
+        self.size = 0
+        self._pos = 0
+
+    def add(self, state: np.ndarray, next_state: np.ndarray, reward_skill: np.ndarray) -> None:
+        self.states[self._pos] = state
+        self.next_states[self._pos] = next_state
+        self.reward_skills[self._pos] = reward_skill
+        self._pos = (self._pos + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        index = rng.integers(self.size, size=batch_size)
+        return self.states[index], self.next_states[index], self.reward_skills[index]
+
+
+class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Returns FoG's reward ``f(s') * (phi(s') - phi(s))^T z`` (paper eq. 6) instead of the task's.
+
+    It reads ``info["state"]`` and ``info["skill"]`` from an inner
+    :class:`~sb3_fog.wrappers.SkillObservation` and ``info["score"]`` from an inner
+    :class:`~sb3_fog.wrappers.StateScoring` (1 when there is none). The task reward moves to
+    ``info["task_reward"]`` and the intrinsic parts to ``info["skill_reward"]``.
+
+    With ``train_phi=True`` (the stock-SAC path) it also trains phi and lambda online: every step it
+    stores (s, s', z) in a :class:`TransitionMemory` and, once ``phi_learning_starts`` transitions are
+    in, takes ``phi_gradient_steps`` METRA phi/lambda steps on minibatches from it. The reward of a
+    step uses phi as it is at that step; SAC then keeps that reward in its buffer (unlike
+    :class:`sb3_fog.FoG`, which relabels every minibatch with the current phi).
+
+    :class:`sb3_fog.FoG` switches this wrapper off with :meth:`set_intrinsic_reward` (reward 0, no
+    phi work), because it relabels rewards itself.
+
+    :param env: an env wrapped in ``SkillObservation`` (and optionally ``StateScoring``).
+    :param phi: the phi to use (shareable between several envs).
+    :param train_phi: train phi online from the transitions this wrapper sees.
+    :param phi_batch_size: minibatch size of online phi steps.
+    :param phi_buffer_size: how many recent transitions phi is trained on.
+    :param phi_learning_starts: transitions to collect before the first phi step.
+    :param phi_gradient_steps: phi steps per env step.
+    :param seed: seed of the minibatch sampling.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        phi: MetraPhi,
+        train_phi: bool = True,
+        phi_batch_size: int = 256,
+        phi_buffer_size: int = 100_000,
+        phi_learning_starts: int = 1_000,
+        phi_gradient_steps: int = 1,
+        seed: int | None = None,
+    ) -> None:
+        # The first recorded arguments win: a FoGWrapper records its own before calling this.
+        gym.utils.RecordConstructorArgs.__init__(
+            self,
+            phi=phi,
+            train_phi=train_phi,
+            phi_batch_size=phi_batch_size,
+            phi_buffer_size=phi_buffer_size,
+            phi_learning_starts=phi_learning_starts,
+            phi_gradient_steps=phi_gradient_steps,
+            seed=seed,
+            _disable_deepcopy=True,
+        )
+        gym.Wrapper.__init__(self, env)
+        skills: SkillSpace = env.get_wrapper_attr("skill_space")
+        state_dim: int = env.get_wrapper_attr("state_dim")
+        if phi.state_dim != state_dim or phi.skill_dim != skills.dim:
+            raise ValueError(
+                f"phi maps {phi.state_dim} -> {phi.skill_dim} dims, but the env has {state_dim}-dim states "
+                f"and {skills.dim}-dim skills"
+            )
+        self.phi = phi
+        self.train_phi = train_phi
+        self.phi_batch_size = phi_batch_size
+        self.phi_learning_starts = max(phi_learning_starts, phi_batch_size)
+        self.phi_gradient_steps = phi_gradient_steps
+        self.memory = TransitionMemory(phi_buffer_size, state_dim, skills.dim) if train_phi else None
+        self.intrinsic_reward = True
+        self.last_phi_stats: dict[str, float] = {}
+        self._skills = skills
+        self._rng = np.random.default_rng(seed)
+        self._state: np.ndarray | None = None
+
+    def set_intrinsic_reward(self, enabled: bool) -> None:
+        """Compute FoG's reward here (``True``) or return 0 and leave phi alone (``False``)."""
+        self.intrinsic_reward = bool(enabled)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._state = info["state"]
+        return obs, info
+
+    def _phi_device(self) -> th.device:
+        return self.phi.log_lambda.device
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        obs, task_reward, terminated, truncated, info = self.env.step(action)
+        if self._state is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        info["task_reward"] = float(task_reward)
+        state, next_state = self._state, info["state"]
+        self._state = next_state
+        if not self.intrinsic_reward:
+            return obs, 0.0, terminated, truncated, info
+        reward_skill = self._skills.reward_vector(info["skill"])
+        device = self._phi_device()
+        with th.no_grad():
+            skill_reward = float(
+                self.phi.skill_reward(
+                    th.as_tensor(state[None], device=device),
+                    th.as_tensor(next_state[None], device=device),
+                    th.as_tensor(reward_skill[None], device=device),
+                )[0]
+            )
+        score = float(info.get("score", 1.0))
+        info["skill_reward"] = skill_reward
+        if self.memory is not None and self.train_phi:
+            self.memory.add(state, next_state, reward_skill)
+            if self.memory.size >= self.phi_learning_starts:
+                for _ in range(self.phi_gradient_steps):
+                    batch = self.memory.sample(self.phi_batch_size, self._rng)
+                    self.last_phi_stats = self.phi.update(*(th.as_tensor(part, device=device) for part in batch))
+        return obs, score * skill_reward, terminated, truncated, info

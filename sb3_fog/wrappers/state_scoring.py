@@ -1,0 +1,59 @@
+"""Score every reached state (every N-th one, held in between) into ``info["score"]``."""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_fog.scores.base import Score, checked_scores
+
+
+class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Puts the score f(s') of each reached state in ``info["score"]``.
+
+    The score is computed on the raw observation the wrapped env returns, every ``score_every``-th
+    step of an episode (steps 0, N, 2N, ... counted from reset) and held for the N-1 steps after
+    it, as the paper does to save foundation-model calls (ablation N = 1, 10, 20). The observation
+    and reward pass through unchanged. A score that misbehaves raises
+    :class:`sb3_fog.scores.ScoreError`.
+
+    Example::
+
+        >>> import gymnasium as gym
+        >>> from sb3_fog.scores import point_north
+        >>> env = StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(alpha=0.0))
+        >>> _ = env.reset(seed=0)
+        >>> _, _, _, _, info = env.step(np.array([0.0, 1.0], dtype=np.float32))
+        >>> float(info["score"])
+        1.0
+
+    :param env: the environment whose observations are scored.
+    :param score: any :class:`sb3_fog.scores.Score`.
+    :param score_every: N, the stride between scored states.
+    """
+
+    def __init__(self, env: gym.Env, score: Score, score_every: int = 1) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, score=score, score_every=score_every, _disable_deepcopy=True)
+        gym.Wrapper.__init__(self, env)
+        if not isinstance(score, Score):
+            raise TypeError(f"score must be a sb3_fog.scores.Score (e.g. StateScore(fn)), got {type(score).__name__}")
+        if not isinstance(score_every, (int, np.integer)) or score_every < 1:
+            raise ValueError(f"score_every must be an integer >= 1, got {score_every!r}")
+        self.score = score
+        self.score_every = int(score_every)
+        self._steps = 0
+        self._held = 1.0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        self._steps = 0
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if self._steps % self.score_every == 0:
+            self._held = float(checked_scores(self.score, np.asarray(obs)[None])[0])
+        self._steps += 1
+        info["score"] = self._held
+        return obs, reward, terminated, truncated, info

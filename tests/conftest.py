@@ -1,0 +1,26 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+
+import sb3_fog  # noqa: F401  (registers the env ids)
+from sb3_fog import FoG, FoGWrapper
+
+th.set_num_threads(1)
+
+TINY = {"policy_kwargs": {"net_arch": [32, 32]}, "phi_net_arch": (32, 32), "device": "cpu"}
+
+
+@pytest.fixture
+def point_env():
+    return FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, seed=0)
+
+
+def tiny_fog(env, algorithm=FoG, **kwargs):
+    """A FoG/METRA model small enough for unit tests."""
+    options = {"learning_starts": 100, "batch_size": 32, "gradient_steps": 5, "seed": 0, **TINY, **kwargs}
+    return algorithm("MlpPolicy", env, **options)
+
+
+def random_states(n: int, dim: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).standard_normal((n, dim)).astype(np.float32)

@@ -1,0 +1,54 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+
+from sb3_fog.envs import LAYOUTS, PointNavEnv, layout_of
+
+
+def run_episode(env, seed=0):
+    env.reset(seed=seed)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        done = terminated or truncated
+    return steps, terminated, info
+
+
+@pytest.mark.parametrize(("env_id", "dims", "actions"), [("sb3_fog/HalfCheetah-v0", 18, 6), ("sb3_fog/Ant-v0", 29, 8)])
+def test_metra_observations_and_200_step_episodes(env_id, dims, actions):
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (dims,) and env.action_space.shape == (actions,)
+    np.testing.assert_allclose(obs[0], info.get("x_position", env.unwrapped.data.qpos[0]), atol=1e-6)
+    steps, terminated, _ = run_episode(env)
+    assert steps == 200 and not terminated
+
+
+def test_ant_position_is_in_the_observation_and_never_terminates():
+    env = gym.make("sb3_fog/Ant-v0")
+    env.reset(seed=0)
+    for _ in range(200):
+        obs, _, terminated, _, _ = env.step(env.action_space.high)  # flailing: the ant may flip; no termination
+        assert not terminated
+        np.testing.assert_allclose(obs[:2], env.unwrapped.data.qpos[:2], atol=1e-6)
+
+
+def test_point_env_moves_by_the_action_and_passes_the_checker():
+    env = PointNavEnv(max_step=0.5, start_noise=0.0)
+    gym_check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    obs, *_ = env.step(np.array([1.0, -2.0], dtype=np.float32))  # clipped to [-1, 1]
+    np.testing.assert_allclose(obs, [0.5, -0.5])
+    steps, _, _ = run_episode(gym.make("sb3_fog/PointNav-v0"))
+    assert steps == 50
+    with pytest.raises(ValueError, match="max_step"):
+        PointNavEnv(max_step=0.0)
+
+
+def test_layouts():
+    assert layout_of(gym.make("sb3_fog/HalfCheetah-v0")).pitch_dim == 2
+    assert LAYOUTS["sb3_fog/Ant-v0"].position_dims == (0, 1)
+    with pytest.raises(KeyError, match="no state layout"):
+        layout_of(gym.make("Pendulum-v1"))

@@ -1,0 +1,148 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from conftest import tiny_fog
+from stable_baselines3.common.logger import configure
+
+from sb3_fog import METRA, FoG, FoGWrapper
+from sb3_fog.fog import MetraPolicy
+from sb3_fog.scores import point_north
+
+
+def north_env(**kwargs):
+    return FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(alpha=0.0), **kwargs)
+
+
+def test_metra_defaults():
+    model = FoG("MlpPolicy", FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=4, phi_net_arch=(8,)), device="cpu")
+    assert isinstance(model.policy, MetraPolicy)
+    assert model.learning_rate == 1e-4 and model.batch_size == 256 and model.gamma == 0.99 and model.tau == 5e-3
+    assert model.learning_starts == 10_000 and model.gradient_steps == 50
+    assert (model.train_freq.frequency, model.train_freq.unit.value) == (8, "episode")
+    assert model.target_entropy == -3.0  # -dim(A)/2 for HalfCheetah's 6 actions
+    assert model.ent_coef_optimizer is not None and th.exp(model.log_ent_coef).item() == pytest.approx(0.01)
+    assert model.phi.lambda_value == pytest.approx(30.0) and model.phi.slack == 1e-3
+    assert [layer.out_features for layer in model.phi.net if isinstance(layer, th.nn.Linear)] == [1024, 1024, 4]
+    actor_layers = [type(m).__name__ for m in model.actor.latent_pi]
+    critic_layers = [type(m).__name__ for m in model.critic.qf0]
+    assert actor_layers == ["Linear", "Tanh", "Linear", "Tanh"] and "ReLU" in critic_layers
+    assert model.actor.latent_pi[0].out_features == 1024
+    # the last transition of a trajectory is terminal: SB3's timeout handling is off
+    assert model.replay_buffer.handle_timeout_termination is False
+    assert FoG("MlpPolicy", north_env(), terminal_on_timeout=False, device="cpu", phi_net_arch=(8,),
+               policy_kwargs={"net_arch": [8]}).replay_buffer.handle_timeout_termination is True
+
+
+def test_fog_learns_and_logs_dual_statistics(tmp_path):
+    env = north_env()
+    model = tiny_fog(env)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    before = [p.detach().clone() for p in model.phi.parameters()]
+    model.learn(600)
+    # train_freq counts episodes: SB3 finishes the 8 trajectories (of 50 steps) it has begun
+    assert model.num_timesteps == 800
+    assert any(not th.equal(a, b) for a, b in zip(before, model.phi.parameters()))
+    header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
+    assert {"train/lambda", "train/penalty", "train/skill_reward", "train/score", "train/reward"} <= set(header)
+    # FoG switched the wrapper's own reward off: it relabels instead
+    assert env.intrinsic_reward is False
+    assert np.all(model.replay_buffer.rewards[:800] == 0.0)
+
+
+def test_relabelling_uses_current_phi_and_stored_scores():
+    model = tiny_fog(north_env())
+    model.learn(200)  # fills the buffer, no training yet beyond a few steps
+    batch = model.replay_buffer.sample(64)
+    rewards, scores = model.relabel_rewards(batch)
+    states, skills = batch.observations[:, :2], batch.observations[:, 2:]
+    next_states = batch.next_observations[:, :2]
+    with th.no_grad():
+        expected = batch.scores[:, 0] * ((model.phi(next_states) - model.phi(states)) * skills).sum(-1)
+    np.testing.assert_allclose(rewards[:, 0].numpy(), expected.numpy(), rtol=1e-5, atol=1e-7)
+    assert th.equal(scores, batch.scores[:, 0])
+    assert (scores == 0).any() and (scores == 1).any()
+    # the stored scores are those of the reached states (north: y' > 0)
+    assert th.equal(scores, (batch.next_observations[:, 1] > 0).float())
+    # change phi: the relabelled rewards follow it
+    with th.no_grad():
+        for p in model.phi.parameters():
+            p.add_(0.5)
+    assert not th.allclose(model.relabel_rewards(batch)[0], rewards)
+    # METRA ignores the score
+    metra = tiny_fog(north_env(), algorithm=METRA)
+    assert th.equal(metra.transition_scores(batch), th.ones(64))
+
+
+def test_gradient_step_order_is_phi_lambda_relabel_critic_actor_alpha(monkeypatch):
+    model = tiny_fog(north_env())
+    model.learn(150)
+    calls = []
+
+    def spy(name, fn):
+        def wrapped(*args, **kwargs):
+            calls.append(name)
+            return fn(*args, **kwargs)
+        return wrapped
+
+    phi_step = model.phi.optimizer.step
+    monkeypatch.setattr(model.phi.optimizer, "step", spy("phi", phi_step))
+    monkeypatch.setattr(model.phi.lambda_optimizer, "step", spy("lambda", model.phi.lambda_optimizer.step))
+    monkeypatch.setattr(model, "relabel_rewards", spy("relabel", model.relabel_rewards))
+    monkeypatch.setattr(model.critic.optimizer, "step", spy("critic", model.critic.optimizer.step))
+    monkeypatch.setattr(model.actor.optimizer, "step", spy("actor", model.actor.optimizer.step))
+    monkeypatch.setattr(model.ent_coef_optimizer, "step", spy("alpha", model.ent_coef_optimizer.step))
+    model.train(gradient_steps=2, batch_size=16)
+    assert calls == ["phi", "lambda", "relabel", "critic", "actor", "alpha"] * 2
+
+
+def test_save_load_restores_phi_lambda_and_keeps_learning(tmp_path):
+    model = tiny_fog(north_env())
+    model.learn(400)
+    model.phi.log_lambda.data.fill_(1.234)  # a value no fresh model has
+    path = tmp_path / "fog.zip"
+    model.save(path)
+    loaded = FoG.load(path, env=north_env(), device="cpu")
+    for a, b in zip(model.phi.state_dict().values(), loaded.phi.state_dict().values()):
+        assert th.equal(a, b)
+    assert loaded.phi.log_lambda.item() == pytest.approx(1.234)
+    saved_state = model.phi.optimizer.state_dict()["state"]
+    loaded_state = loaded.phi.optimizer.state_dict()["state"]
+    assert saved_state.keys() == loaded_state.keys() and len(saved_state) > 0
+    assert th.equal(saved_state[0]["exp_avg"], loaded_state[0]["exp_avg"])
+    assert loaded.skill_space == model.skill_space and tuple(loaded.phi_net_arch) == (32, 32)
+    # training continues: more steps, phi and lambda move
+    loaded.learn(300, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 800
+    assert loaded.phi.log_lambda.item() != pytest.approx(1.234)
+    # load without env (inference)
+    offline = FoG.load(path, device="cpu")
+    obs = north_env().reset(seed=0)[0]
+    np.testing.assert_allclose(offline.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+
+
+def test_metra_runs_and_loads_as_metra(tmp_path):
+    model = tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=4, discrete=True), algorithm=METRA)
+    model.learn(300)
+    model.save(tmp_path / "metra")
+    assert isinstance(METRA.load(tmp_path / "metra", device="cpu"), METRA)
+
+
+def test_unwrapped_env_is_rejected_with_a_hint():
+    with pytest.raises(TypeError, match="FoGWrapper"):
+        FoG("MlpPolicy", gym.make("sb3_fog/PointNav-v0"), device="cpu")
+
+
+def test_set_env_with_other_skills_is_rejected():
+    model = tiny_fog(north_env())
+    with pytest.raises(ValueError, match="Observation spaces do not match"):
+        model.set_env(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, discrete=True))
+
+
+def test_bad_score_stops_training_with_the_state():
+    from sb3_fog.scores import ScoreError, StateScore
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2,
+                     score=StateScore(lambda s: 1.5 if s[0] > 2 else 1.0, name="too_big"))
+    with pytest.raises(ScoreError, match="'too_big' returned 1.5 for state"):
+        tiny_fog(env).learn(2_000)

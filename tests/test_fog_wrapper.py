@@ -1,0 +1,48 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3 import SAC
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from sb3_fog import FoGWrapper
+from sb3_fog.scores import halfcheetah_not_flipped, point_north
+
+
+@pytest.mark.parametrize("env_id", ["sb3_fog/PointNav-v0", "sb3_fog/HalfCheetah-v0", "sb3_fog/Ant-v0"])
+def test_passes_gymnasium_and_sb3_env_checkers(env_id):
+    env = FoGWrapper(gym.make(env_id), skill_dim=4, phi_net_arch=(16,))
+    gym_check_env(env, skip_render_check=True)
+    sb3_check_env(FoGWrapper(gym.make(env_id), skill_dim=4, discrete=True, phi_net_arch=(16,)), warn=False)
+
+
+def test_info_carries_state_skill_score_and_task_reward():
+    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=4, score=halfcheetah_not_flipped(), phi_net_arch=(16,))
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (22,) and info["state"].shape == (18,)
+    _, reward, _, _, info = env.step(env.action_space.sample())
+    assert {"state", "skill", "score", "task_reward", "skill_reward"} <= set(info)
+    assert info["task_reward"] != 0.0  # HalfCheetah's run reward, kept aside
+    assert reward == pytest.approx(info["score"] * info["skill_reward"], rel=1e-6)
+
+
+def test_stock_sac_learns_with_online_phi():
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(), phi_learning_starts=64,
+                     phi_batch_size=64, phi_net_arch=(32,), seed=0)
+    before = [p.detach().clone() for p in env.phi.parameters()]
+    model = SAC("MlpPolicy", env, learning_starts=64, batch_size=64, policy_kwargs={"net_arch": [32]}, seed=0)
+    model.learn(300)
+    assert model.num_timesteps == 300
+    assert env.last_phi_stats and env.memory.size == 300
+    assert any(not np.array_equal(a.numpy(), b.detach().numpy()) for a, b in zip(before, env.phi.parameters()))
+    # the rewards SAC stored are FoG rewards: 0 wherever the reached state was in the south
+    stored = model.replay_buffer.rewards[:300, 0]
+    south = model.replay_buffer.next_observations[:300, 0, 1] <= 0
+    assert south.any() and np.all(stored[south] == 0.0)
+
+
+def test_set_skill_reaches_the_skill_observation():
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=3, discrete=True)
+    env.set_skill(np.eye(3)[1])
+    assert env.reset()[0][2:].tolist() == [0.0, 1.0, 0.0]
+    assert env.skill_space.dim == 3 and env.state_dim == 2

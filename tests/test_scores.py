@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+
+from sb3_fog.scores import ScoreError, StateScore, ant_north, halfcheetah_not_flipped, point_north
+
+
+def test_flags_become_one_or_alpha_and_floats_pass():
+    states = np.array([[1.0], [-1.0]])
+    assert StateScore(lambda s: s[0] > 0, alpha=0.2)(states).tolist() == pytest.approx([1.0, 0.2])
+    assert StateScore(lambda s: int(s[0] > 0), alpha=0.5)(states).tolist() == pytest.approx([1.0, 0.5])
+    assert StateScore(lambda s: 0.25, alpha=0.0)(states).tolist() == pytest.approx([0.25, 0.25])
+    batched = StateScore(lambda b: b[:, 0] > 0, alpha=0.1, batched=True)
+    assert batched(states).tolist() == pytest.approx([1.0, 0.1])
+
+
+def test_halfcheetah_score_uses_the_cosine_of_the_pitch():
+    score = halfcheetah_not_flipped(alpha=0.0)
+    states = np.zeros((4, 18))
+    states[:, 2] = [0.3, 2.0, -2.0, 2 * np.pi - 0.1]  # upright, flipped, flipped, upright after a full roll
+    assert score(states).tolist() == [1.0, 0.0, 0.0, 1.0]
+
+
+def test_ant_and_point_north():
+    ant = np.zeros((2, 29))
+    ant[:, 1] = [3.0, -3.0]
+    assert ant_north()(ant).tolist() == [1.0, 0.0]
+    assert point_north(alpha=0.5)(np.array([[0.0, 1.0], [0.0, -1.0]])).tolist() == [1.0, 0.5]
+
+
+def nan_score(state):
+    return float("nan")
+
+
+@pytest.mark.parametrize(
+    ("fn", "batched", "message"),
+    [
+        (nan_score, False, r"'nan_score' returned nan for state \[0.5, 7."),
+        (lambda s: 2.0, False, r"returned 2.0 for state"),
+        (lambda s: -0.1, False, r"returned -0.1"),
+        (lambda b: np.ones((len(b), 2)), True, r"returned shape \(2, 2\) for 2 states"),
+        (lambda s: 1 / 0, False, r"raised ZeroDivisionError.*state \[0.5, 7."),
+        (lambda s: "yes", False, r"not a number"),
+        (lambda b: np.array([0, 3]), True, r"integers other than 0 / 1"),
+    ],
+)
+def test_bad_scores_stop_with_a_named_error(fn, batched, message):
+    score = StateScore(fn, batched=batched)
+    with pytest.raises(ScoreError, match=message):
+        score(np.array([[0.5, 7.0], [1.0, 2.0]]))
+
+
+def test_score_error_names_the_score():
+    with pytest.raises(ScoreError, match="'my_intention'"):
+        StateScore(lambda s: 3.0, name="my_intention")(np.zeros((1, 2)))
+
+
+def test_bad_constructor_arguments():
+    with pytest.raises(ValueError, match="alpha"):
+        StateScore(lambda s: True, alpha=1.5)
+    with pytest.raises(TypeError, match="callable"):
+        StateScore("not a function")  # type: ignore[arg-type]
