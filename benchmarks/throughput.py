@@ -50,6 +50,20 @@ def build(method: str, width: int, seed: int):
     return algorithm("MlpPolicy", env, phi_net_arch=(width, width), **schedule)
 
 
+def wrapper_step_microseconds(score: bool, steps: int = 20_000) -> float:
+    """Time of one FoGWrapper step (intrinsic reward off, as under FoG/METRA), with or without the score."""
+    env = FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=halfcheetah_not_flipped() if score else None)
+    env.set_intrinsic_reward(False)
+    env.reset(seed=0)
+    action = env.action_space.sample()
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return (time.perf_counter() - start) / steps * 1e6
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--width", type=int, nargs="+", default=[1024, 256])
@@ -78,6 +92,13 @@ def main() -> None:
             "fog_over_metra": fps["fog"] / fps["metra"],
         }
         print(json.dumps({"width": width, **results[str(width)]}), flush=True)
+    # The score's own cost, free of the gradient-step noise: interleaved, best of 3 each.
+    step_us = {"no_score": [], "score": []}
+    for _ in range(3):
+        step_us["no_score"].append(wrapper_step_microseconds(score=False))
+        step_us["score"].append(wrapper_step_microseconds(score=True))
+    wrapper = {key: min(values) for key, values in step_us.items()}
+    print(json.dumps({"wrapper_step_us": wrapper}), flush=True)
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(
         json.dumps(
@@ -87,6 +108,7 @@ def main() -> None:
                 "machine": f"{platform.processor() or platform.machine()}, {args.threads} torch thread(s)",
                 "date": time.strftime("%Y-%m-%d"),
                 "results": results,
+                "wrapper_step_microseconds": wrapper,
             },
             indent=2,
         )
@@ -99,6 +121,7 @@ def main() -> None:
             f"| 2 x {width} | {fps['sac']:.0f} | {fps['metra']:.0f} | {fps['fog']:.0f} | "
             f"{result['metra_over_sac']:.2f} | {result['fog_over_metra']:.2f} |"
         )
+    print(f"\nFoGWrapper step: {wrapper['no_score']:.1f} us without a score, {wrapper['score']:.1f} us with it")
 
 
 if __name__ == "__main__":

@@ -305,15 +305,16 @@ class FoG(SAC):
         total_timesteps: int,
         callback: Any = None,
         log_interval: int = 4,
-        tb_log_name: str = "FoG",
+        tb_log_name: str | None = None,
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfFoG:
+        """SAC's ``learn``; TensorBoard runs are named after the class (FoG, METRA, ...) by default."""
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
             log_interval=log_interval,
-            tb_log_name=tb_log_name,
+            tb_log_name=tb_log_name or type(self).__name__,
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )

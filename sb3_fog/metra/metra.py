@@ -2,15 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
-
 import torch as th
 
 from sb3_fog.buffers import SkillReplayBufferSamples
 from sb3_fog.fog.fog import FoG
-
-SelfMETRA = TypeVar("SelfMETRA", bound="METRA")
-
 
 class METRA(FoG):
     """METRA (Park et al., 2024): :class:`sb3_fog.FoG` with the score fixed to 1.
@@ -21,14 +16,3 @@ class METRA(FoG):
 
     def transition_scores(self, batch: SkillReplayBufferSamples) -> th.Tensor:
         return th.ones_like(batch.scores.squeeze(-1))
-
-    def learn(  # type: ignore[override]
-        self: SelfMETRA,
-        total_timesteps: int,
-        callback: Any = None,
-        log_interval: int = 4,
-        tb_log_name: str = "METRA",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfMETRA:
-        return super().learn(total_timesteps, callback, log_interval, tb_log_name, reset_num_timesteps, progress_bar)
