@@ -1,15 +1,25 @@
 """Scores f(s) in [0, 1] that FoG multiplies into METRA's reward."""
 
 from sb3_fog.scores.base import Score, ScoreError, checked_scores
+from sb3_fog.scores.clip import CLIPScore, CLIPWeightsError, load_clip
+from sb3_fog.scores.image_text import ImageTextScore, Intention, scores_from_similarities
 from sb3_fog.scores.library import ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.scores.noisy import NoisyScore
 from sb3_fog.scores.state import StateScore
 
 __all__ = [
+    "CLIPScore",
+    "CLIPWeightsError",
+    "ImageTextScore",
+    "Intention",
+    "NoisyScore",
     "Score",
     "ScoreError",
     "StateScore",
     "ant_north",
     "checked_scores",
     "halfcheetah_not_flipped",
+    "load_clip",
     "point_north",
+    "scores_from_similarities",
 ]

@@ -4,5 +4,6 @@ from sb3_fog.wrappers.fog_wrapper import FoGWrapper
 from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory
 from sb3_fog.wrappers.state_scoring import StateScoring
+from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
-__all__ = ["FoGWrapper", "SkillObservation", "SkillReward", "StateScoring", "TransitionMemory"]
+__all__ = ["FoGWrapper", "SkillObservation", "SkillReward", "StateScoring", "TransitionMemory", "VecStateScoring"]

@@ -1,0 +1,27 @@
+"""LLM-written state scores (paper section 3.2, "State-based"): prompt, checks, sandbox, files."""
+
+from sb3_fog.llm.checks import CheckReport, check_source, extract_code
+from sb3_fog.llm.client import LLMError, complete
+from sb3_fog.llm.prompt import DESCRIPTIONS, EnvDescription, build_prompt, describe_env, random_rollout_states
+from sb3_fog.llm.sandbox import TrialReport, trial_run
+from sb3_fog.llm.score_files import GeneratedScore, ScoreRejected, generate_state_score, load_score_file, validate_source
+
+__all__ = [
+    "DESCRIPTIONS",
+    "CheckReport",
+    "EnvDescription",
+    "GeneratedScore",
+    "LLMError",
+    "ScoreRejected",
+    "TrialReport",
+    "build_prompt",
+    "check_source",
+    "complete",
+    "describe_env",
+    "extract_code",
+    "generate_state_score",
+    "load_score_file",
+    "random_rollout_states",
+    "trial_run",
+    "validate_source",
+]

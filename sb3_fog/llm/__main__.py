@@ -1,0 +1,59 @@
+"""Command line: ``python -m sb3_fog.llm generate|check|prompt ...`` (also ``sb3-fog-llm-score``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sb3_fog.llm.client import DEFAULT_MODELS, LLMError
+from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
+from sb3_fog.llm.score_files import ScoreRejected, _declared_function, generate_state_score, validate_source
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sb3_fog.llm", description="LLM-written state scores for FoG.")
+    commands = parser.add_subparsers(dest="command", required=True)
+    for name, help_text in (("generate", "ask the LLM, check the function, save it"), ("prompt", "print the prompt only")):
+        sub = commands.add_parser(name, help=help_text)
+        sub.add_argument("--env", required=True, help="Gymnasium id, e.g. sb3_fog/HalfCheetah-v0")
+        sub.add_argument("--intention", required=True, help='e.g. "the cheetah must not flip over"')
+        sub.add_argument("--alpha", type=float, default=0.0)
+        sub.add_argument("--task", help="replaces the task description")
+    generate = commands.choices["generate"]
+    generate.add_argument("--out", required=True, help="the .py file to write")
+    generate.add_argument("--provider", choices=sorted(DEFAULT_MODELS), default="anthropic")
+    generate.add_argument("--model", help=f"model name (defaults: {DEFAULT_MODELS})")
+    generate.add_argument("--base-url", help="API endpoint override")
+    generate.add_argument("--states", type=int, default=300, help="trial-run states")
+    check = commands.add_parser("check", help="re-run the checks on a saved (edited) score file")
+    check.add_argument("file")
+    check.add_argument("--env", required=True)
+    check.add_argument("--states", type=int, default=300)
+    args = parser.parse_args(argv)
+
+    if args.command == "prompt":
+        print(build_prompt(describe_env(args.env, task=args.task), args.intention, args.alpha))
+        return 0
+    try:
+        if args.command == "generate":
+            generated = generate_state_score(
+                args.env, args.intention, args.out, alpha=args.alpha, provider=args.provider, model=args.model,
+                task=args.task, n_states=args.states, base_url=args.base_url,
+            )
+            print(f"accepted {generated.function_name}() and saved it to {generated.path}; review it before training")
+        else:
+            source = open(args.file).read()
+            states = random_rollout_states(args.env, args.states)
+            name, outputs = validate_source(source, states, _declared_function(source))
+            print(f"{args.file}: {name}() passed the checks; outputs on {len(states)} states: {sorted(set(outputs.tolist()))[:6]}")
+    except ScoreRejected as rejection:
+        print(str(rejection), file=sys.stderr)
+        return 1
+    except LLMError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

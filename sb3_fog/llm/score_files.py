@@ -1,0 +1,156 @@
+"""Generate, save, review and load LLM-written state scores.
+
+The pipeline (:func:`generate_state_score`): build the paper's prompt for an env and an intention ->
+ask the model -> extract the function -> static checks (:mod:`sb3_fog.llm.checks`) -> trial run on
+random-rollout states in a separate limited process (:mod:`sb3_fog.llm.sandbox`) -> save a readable
+``.py`` file whose header holds the env, the intention, the prompt, the provider, the model and the
+date. Nothing the model wrote runs in this process before the checks pass; a saved file can be
+reviewed, edited, versioned and loaded again (:func:`load_score_file`, which checks it again)
+without calling the model.
+"""
+
+from __future__ import annotations
+
+import datetime
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sb3_fog.llm.checks import CheckReport, check_source, extract_code
+from sb3_fog.llm.client import complete
+from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
+from sb3_fog.llm.sandbox import trial_run
+from sb3_fog.scores.state import StateScore
+
+FUNCTION_VARIABLE = "SB3_FOG_SCORE_FUNCTION"
+
+
+class ScoreRejected(ValueError):
+    """A generated (or edited) score function failed the checks; ``reasons`` says why."""
+
+    def __init__(self, reasons: list[str], source: str) -> None:
+        self.reasons = reasons
+        self.source = source
+        listing = "\n".join(f"  - {reason}" for reason in reasons)
+        super().__init__(f"the score function was rejected:\n{listing}\n--- the code ---\n{source}")
+
+
+@dataclass
+class GeneratedScore:
+    """An accepted score: where it was saved, its code, and the trial outputs."""
+
+    path: Path
+    source: str
+    function_name: str
+    prompt: str
+    outputs: np.ndarray
+
+    def load(self, alpha: float | None = None) -> StateScore:
+        return load_score_file(self.path, alpha=alpha)
+
+
+def validate_source(source: str, states: np.ndarray, function_name: str = "score", timeout: float = 10.0) -> tuple[str, np.ndarray]:
+    """Static checks, then the trial run; returns (function name, outputs) or raises :class:`ScoreRejected`."""
+    report: CheckReport = check_source(source, function_name)
+    if not report.ok:
+        raise ScoreRejected(report.reasons, source)
+    assert report.function_name is not None
+    trial = trial_run(source, report.function_name, states, timeout=timeout)
+    if not trial.ok:
+        raise ScoreRejected(trial.reasons, source)
+    assert trial.outputs is not None
+    return report.function_name, trial.outputs
+
+
+def _header(metadata: dict[str, str], prompt: str) -> str:
+    lines = "\n".join(f"{key}: {value}" for key, value in metadata.items())
+    return f'"""State score written by an LLM for sb3_fog. Review it before training with it.\n\n{lines}\n\nPrompt:\n{textwrap.indent(prompt, "    ")}\n"""\n'
+
+
+def generate_state_score(
+    env_id: str,
+    intention: str,
+    out: str | Path,
+    alpha: float = 0.0,
+    provider: str = "anthropic",
+    model: str | None = None,
+    task: str | None = None,
+    state_description: list[str] | None = None,
+    n_states: int = 300,
+    timeout: float = 10.0,
+    seed: int = 0,
+    base_url: str | None = None,
+    api_key: str | None = None,
+) -> GeneratedScore:
+    """Ask an LLM for a score function of the raw state, check it, and save it as a reviewed file.
+
+    Example (needs ``ANTHROPIC_API_KEY``)::
+
+        generated = generate_state_score("sb3_fog/HalfCheetah-v0", "the cheetah must not flip over",
+                                         out="scores/halfcheetah_not_flipped.py")
+        score = generated.load()
+
+    :param env_id: the Gymnasium id (its state dimensions are described in the prompt).
+    :param intention: what the agent should (not) do, in plain words.
+    :param out: the ``.py`` file to write.
+    :param alpha: the value the function returns for undesirable states.
+    :param provider: ``"anthropic"`` or ``"openai"``.
+    :param model: the model; the provider's default otherwise.
+    :param task: replaces the env's task description.
+    :param state_description: one line per state dimension (for envs sb3_fog does not describe).
+    :param n_states: random-rollout states of the trial run.
+    :param timeout: wall-clock limit of the trial run, seconds.
+    :param seed: seed of the trial rollouts.
+    :param base_url: API endpoint override.
+    :param api_key: API key (else from the environment).
+    :raises ScoreRejected: when the answer fails a check (the reasons are listed).
+    """
+    prompt = build_prompt(describe_env(env_id, state_description, task), intention, alpha)
+    answer = complete(prompt, provider=provider, model=model, base_url=base_url, api_key=api_key)
+    source = extract_code(answer)
+    states = random_rollout_states(env_id, n_states, seed)
+    function_name, outputs = validate_source(source, states, timeout=timeout)
+    values = ", ".join(f"{v:g}" for v in np.unique(outputs)[:6])
+    metadata = {
+        "env": env_id,
+        "intention": intention,
+        "alpha": f"{alpha:g}",
+        "provider": provider,
+        "model": model or "(provider default)",
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "checks": f"static checks passed; trial run on {n_states} random-rollout states, outputs seen: {values}",
+    }
+    text = f"{_header(metadata, prompt)}\n{FUNCTION_VARIABLE} = {function_name!r}\nALPHA = {float(alpha)!r}\n\n{source}"
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return GeneratedScore(path, text, function_name, prompt, outputs)
+
+
+def load_score_file(path: str | Path, alpha: float | None = None, name: str | None = None) -> StateScore:
+    """Load a saved (and reviewed) score file as a :class:`StateScore`, after checking it again.
+
+    :param path: the ``.py`` file.
+    :param alpha: the score of undesirable states when the function returns flags; defaults to the
+        file's ``ALPHA``.
+    :param name: the score's name; defaults to the file's stem.
+    """
+    path = Path(path)
+    source = path.read_text()
+    report = check_source(source, _declared_function(source))
+    if not report.ok:
+        raise ScoreRejected(report.reasons, source)
+    namespace: dict = {"__name__": f"sb3_fog_score_{path.stem}"}
+    exec(compile(source, str(path), "exec"), namespace)  # noqa: S102  (checked above: safe names only)
+    function = namespace[report.function_name]
+    file_alpha = float(namespace.get("ALPHA", 0.0))
+    return StateScore(function, alpha=file_alpha if alpha is None else alpha, name=name or path.stem)
+
+
+def _declared_function(source: str) -> str:
+    for line in source.splitlines():
+        if line.startswith(f"{FUNCTION_VARIABLE} ="):
+            return line.split("=", 1)[1].strip().strip("'\"")
+    return "score"
