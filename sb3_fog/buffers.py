@@ -7,7 +7,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 
@@ -86,3 +86,127 @@ class SkillReplayBuffer(ReplayBuffer):
             self.scores[batch_inds, env_indices].reshape(-1, 1),
         )
         return SkillReplayBufferSamples(*tuple(map(self.to_torch, data)))
+
+
+class SkillDictReplayBufferSamples(NamedTuple):
+    """Samples of :class:`SkillDictReplayBuffer`: dict observations plus the stored scores."""
+
+    observations: dict[str, th.Tensor]
+    actions: th.Tensor
+    next_observations: dict[str, th.Tensor]
+    dones: th.Tensor
+    rewards: th.Tensor
+    scores: th.Tensor
+    discounts: th.Tensor | None = None
+
+
+class SkillDictReplayBuffer(BaseBuffer):
+    """Replay buffer for ``{"pixels", "skill"}`` observations that stores each frame once.
+
+    SB3's ``DictReplayBuffer`` keeps a second copy of every observation as the next observation,
+    doubling the memory of uint8 frames. Here the next observation of transition ``t`` is read from
+    slot ``t + 1``; only the last transition of an episode (whose next observation is the terminal
+    one, while slot ``t + 1`` holds the next episode's first) keeps its next observation aside. Like
+    :class:`SkillReplayBuffer` it stores each transition's score. Memory: one observation per
+    transition, e.g. 300,000 transitions of 64x64x9 frames and a 4-D skill take 300,000 x
+    (36,864 + 16) bytes = 11.1 GB of frames (SB3's ``DictReplayBuffer``: 22.1 GB); set
+    ``buffer_size`` to fit the machine.
+
+    Parameters are those of SB3's ``DictReplayBuffer`` (``optimize_memory_usage`` is implied).
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Dict,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = True,
+        handle_timeout_termination: bool = True,
+    ) -> None:
+        super().__init__(buffer_size, observation_space, action_space, device, n_envs=n_envs)
+        if not isinstance(observation_space, spaces.Dict):
+            raise TypeError(f"SkillDictReplayBuffer stores Dict observations, got {observation_space}")
+        self.buffer_size = max(buffer_size // n_envs, 1)
+        if self.buffer_size < 2:
+            raise ValueError("SkillDictReplayBuffer needs room for at least 2 transitions per env")
+        self.observations = {
+            key: np.zeros((self.buffer_size, self.n_envs, *space.shape), dtype=space.dtype)
+            for key, space in observation_space.spaces.items()
+        }
+        self.actions = np.zeros((self.buffer_size, self.n_envs, self.action_dim), dtype=np.float32)
+        self.rewards = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.dones = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.timeouts = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.scores = np.ones((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.handle_timeout_termination = handle_timeout_termination
+        #: (slot, env) -> the next observation of an episode's last transition
+        self.final_next_observations: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the arrays (observations stored once)."""
+        arrays = [*self.observations.values(), self.actions, self.rewards, self.dones, self.timeouts, self.scores]
+        return sum(array.nbytes for array in arrays)
+
+    def add(  # type: ignore[override]
+        self,
+        obs: dict[str, np.ndarray],
+        next_obs: dict[str, np.ndarray],
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        following = (self.pos + 1) % self.buffer_size
+        for key, array in self.observations.items():
+            array[self.pos] = np.asarray(obs[key]).reshape(array.shape[1:])
+            # provisional: the next add() writes the same values, unless an episode ended here
+            array[following] = np.asarray(next_obs[key]).reshape(array.shape[1:])
+        for env_index in range(self.n_envs):
+            self.final_next_observations.pop((self.pos, env_index), None)
+            if done[env_index]:
+                self.final_next_observations[(self.pos, env_index)] = {
+                    key: np.array(next_obs[key][env_index]) for key in self.observations
+                }
+        self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
+        self.rewards[self.pos] = np.asarray(reward)
+        self.dones[self.pos] = np.asarray(done)
+        if self.handle_timeout_termination:
+            self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
+        self.scores[self.pos] = np.array([info.get("score", 1.0) for info in infos], dtype=np.float32)
+        self.pos += 1
+        if self.pos == self.buffer_size:
+            self.full = True
+            self.pos = 0
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> SkillDictReplayBufferSamples:  # type: ignore[override]
+        # Slot self.pos holds only a provisional next observation, never a transition of its own.
+        if self.full:
+            batch_inds = (np.random.randint(1, self.buffer_size, size=batch_size) + self.pos) % self.buffer_size
+        else:
+            batch_inds = np.random.randint(0, self.pos, size=batch_size)
+        return self._get_samples(batch_inds, env=env)
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> SkillDictReplayBufferSamples:  # type: ignore[override]
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        following = (batch_inds + 1) % self.buffer_size
+        observations = {key: array[batch_inds, env_indices] for key, array in self.observations.items()}
+        next_observations = {key: array[following, env_indices] for key, array in self.observations.items()}
+        for row, slot in enumerate(zip(batch_inds.tolist(), env_indices.tolist())):
+            final = self.final_next_observations.get(slot)
+            if final is not None:
+                for key in next_observations:
+                    next_observations[key][row] = final[key]
+        observations = self._normalize_obs(observations, env)  # type: ignore[assignment]
+        next_observations = self._normalize_obs(next_observations, env)  # type: ignore[assignment]
+        timeouts = self.timeouts[batch_inds, env_indices]
+        return SkillDictReplayBufferSamples(
+            observations={key: self.to_torch(value) for key, value in observations.items()},
+            actions=self.to_torch(self.actions[batch_inds, env_indices]),
+            next_observations={key: self.to_torch(value) for key, value in next_observations.items()},
+            dones=self.to_torch((self.dones[batch_inds, env_indices] * (1 - timeouts)).reshape(-1, 1)),
+            rewards=self.to_torch(self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env)),
+            scores=self.to_torch(self.scores[batch_inds, env_indices].reshape(-1, 1)),
+        )

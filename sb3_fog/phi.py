@@ -14,9 +14,13 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+import numpy as np
+
 import torch as th
 from torch import nn
 from torch.nn.utils.parametrizations import spectral_norm
+
+from sb3_fog.networks import MetraCNN
 
 
 class PhiLosses(NamedTuple):
@@ -65,6 +69,9 @@ def build_mlp(in_dim: int, out_dim: int, net_arch: Sequence[int], activation_fn:
 class MetraPhi(nn.Module):
     """The state representation phi: S -> R^D with its dual multiplier and optimisers.
 
+    Flat states go through an MLP; frames (``state_shape = (C, H, W)``, ``uint8``) first go through
+    METRA's CNN (:class:`sb3_fog.networks.MetraCNN`), then the MLP.
+
     One module serves both training paths: :class:`sb3_fog.wrappers.SkillReward` trains it online
     from the transitions it sees, and :class:`sb3_fog.FoG` trains it from replayed minibatches and
     relabels rewards with it. It is an ``nn.Module`` so that SB3's ``save``/``load`` stores it; its
@@ -72,13 +79,14 @@ class MetraPhi(nn.Module):
 
     Example::
 
-        >>> phi = MetraPhi(state_dim=2, skill_dim=2, net_arch=(32, 32))
+        >>> phi = MetraPhi(state_shape=2, skill_dim=2, net_arch=(32, 32))
         >>> s, s_next, z = th.zeros(8, 2), th.ones(8, 2), th.ones(8, 2) / 2 ** 0.5
         >>> stats = phi.update(s, s_next, z)
         >>> sorted(stats)
         ['lambda', 'lambda_loss', 'penalty', 'phi_loss', 'skill_reward']
 
-    :param state_dim: size of the (flat) state phi reads.
+    :param state_shape: the shape of what phi reads: ``(state_dim,)`` (an int is accepted) or
+        ``(C, H, W)`` frames.
     :param skill_dim: D, the size of phi's output and of the skills.
     :param net_arch: hidden layer widths (METRA: 1024, 1024).
     :param activation_fn: hidden activation (METRA: ReLU).
@@ -94,7 +102,7 @@ class MetraPhi(nn.Module):
 
     def __init__(
         self,
-        state_dim: int,
+        state_shape: int | Sequence[int],
         skill_dim: int,
         net_arch: Sequence[int] = (1024, 1024),
         activation_fn: type[nn.Module] = nn.ReLU,
@@ -108,11 +116,18 @@ class MetraPhi(nn.Module):
         super().__init__()
         if initial_lambda <= 0:
             raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
-        self.state_dim = int(state_dim)
+        self.state_shape = (int(state_shape),) if np.isscalar(state_shape) else tuple(int(d) for d in state_shape)
         self.skill_dim = int(skill_dim)
         self.slack = float(slack)
         self.use_dual = use_dual
-        self.net = build_mlp(self.state_dim, self.skill_dim, net_arch, activation_fn)
+        if len(self.state_shape) == 3:
+            encoder = MetraCNN(self.state_shape[0])
+            mlp = build_mlp(encoder.output_dim(self.state_shape), self.skill_dim, net_arch, activation_fn)
+            self.net = nn.Sequential(encoder, *mlp)
+        elif len(self.state_shape) == 1:
+            self.net = build_mlp(self.state_shape[0], self.skill_dim, net_arch, activation_fn)
+        else:
+            raise ValueError(f"phi reads flat states (D,) or frames (C, H, W); got shape {self.state_shape}")
         if spectral_normalization:
             for index, layer in enumerate(self.net):
                 if isinstance(layer, nn.Linear):

@@ -45,7 +45,9 @@ def test_passes_gymnasium_env_checker():
     ("space", "message"),
     [
         (gym.spaces.Discrete(4), "needs a Box observation"),
-        (gym.spaces.Box(0, 255, (8, 8, 3), np.uint8), "1-D Box"),
+        (gym.spaces.Box(0, 1, (8, 8, 3), np.float32), "uint8, channels last"),
+        (gym.spaces.Box(0, 255, (3, 8, 8), np.uint8), "uint8, channels last"),
+        (gym.spaces.Box(-1, 1, (4, 4)), "1-D Box"),
         (gym.spaces.Dict({"a": gym.spaces.Box(-1, 1, (2,))}), "FlattenObservation"),
     ],
 )

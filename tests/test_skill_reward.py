@@ -66,7 +66,7 @@ def test_disabled_intrinsic_reward_returns_zero_and_leaves_phi():
 
 
 def test_mismatched_phi_is_rejected():
-    with pytest.raises(ValueError, match="phi maps 3 -> 2"):
+    with pytest.raises(ValueError, match=r"phi maps \(3,\) -> 2"):
         SkillReward(SkillObservation(gym.make("sb3_fog/PointNav-v0"), ContinuousSkills(2)), MetraPhi(3, 2, net_arch=(4,)))
 
 

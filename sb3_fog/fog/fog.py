@@ -14,10 +14,13 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
-from sb3_fog.buffers import SkillReplayBuffer, SkillReplayBufferSamples
-from sb3_fog.fog.policies import MetraPolicy
+from sb3_fog.buffers import SkillDictReplayBuffer, SkillDictReplayBufferSamples, SkillReplayBuffer, SkillReplayBufferSamples
+from sb3_fog.fog.policies import MetraMultiInputPolicy, MetraPolicy
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
+from sb3_fog.wrappers.skill_observation import split_skill
+
+Samples = SkillReplayBufferSamples | SkillDictReplayBufferSamples
 
 SelfFoG = TypeVar("SelfFoG", bound="FoG")
 
@@ -46,6 +49,11 @@ class FoG(SAC):
     3. relabel rewards with the UPDATED phi: ``r = f(s') (phi(s') - phi(s))^T z`` (eqs. 5-6);
     4. twin-Q step, 5. actor step, 6. entropy-coefficient step, 7. Polyak update of the target Q.
 
+    Pixel observations (FoGWrapper's ``{"pixels", "skill"}``, ``"MultiInputPolicy"``) get METRA's CNN
+    in every network (actor, each Q, phi) and a buffer that stores each frame once
+    (:class:`sb3_fog.buffers.SkillDictReplayBuffer`); use ``gradient_steps=200`` and
+    ``buffer_size=300_000`` there, as METRA does.
+
     Defaults are METRA's: Adam 1e-4 everywhere, batch 256, gamma 0.99, tau 5e-3, 2 x 1024 networks
     (tanh actor, ReLU critics and phi), alpha starting at 0.01 with target entropy ``-dim(A)/2``,
     epochs of 8 trajectories then 50 gradient steps, training from 10,000 transitions, lambda
@@ -60,7 +68,8 @@ class FoG(SAC):
         >>> model = FoG("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [64, 64]},
         ...             phi_net_arch=(64, 64)).learn(800)
 
-    :param policy: ``"MlpPolicy"`` (METRA's networks) or a ``SACPolicy`` class.
+    :param policy: ``"MlpPolicy"`` (METRA's networks, flat states), ``"MultiInputPolicy"`` (pixels)
+        or a ``SACPolicy`` class.
     :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env (or a VecEnv of them).
     :param learning_rate: Adam learning rate of policy, Q, alpha, phi and lambda (METRA: 1e-4).
     :param buffer_size: replay buffer size (METRA: 1e6 for states).
@@ -84,7 +93,10 @@ class FoG(SAC):
     Other parameters are SB3 ``SAC``'s.
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MetraPolicy}
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MetraPolicy,
+        "MultiInputPolicy": MetraMultiInputPolicy,
+    }
 
     def __init__(
         self,
@@ -132,7 +144,7 @@ class FoG(SAC):
             gamma=gamma,
             train_freq=train_freq,
             gradient_steps=gradient_steps,
-            replay_buffer_class=SkillReplayBuffer,
+            replay_buffer_class=None,  # chosen in _setup_model: flat or pixel observations
             replay_buffer_kwargs=buffer_kwargs,
             optimize_memory_usage=optimize_memory_usage,
             ent_coef=ent_coef,
@@ -164,8 +176,11 @@ class FoG(SAC):
     # ----------------------------------------------------------------------------------- set-up
     def _attach_env(self, env: VecEnv) -> SkillSpace:
         skills = skill_space_of(env)
-        if not isinstance(self.observation_space, spaces.Box) or len(self.observation_space.shape) != 1:
-            raise TypeError(f"FoG needs the flat [state, skill] Box of FoGWrapper, got {self.observation_space}")
+        space = self.observation_space
+        flat = isinstance(space, spaces.Box) and len(space.shape) == 1
+        pixels = isinstance(space, spaces.Dict) and set(space.spaces) == {"pixels", "skill"}
+        if not (flat or pixels):
+            raise TypeError(f"FoG needs FoGWrapper's observations ([state, skill] or pixels + skill), got {space}")
         # The buffer relabels every reward with the current phi: the wrapper's own reward is not needed.
         env.env_method("set_intrinsic_reward", False)
         return skills
@@ -180,9 +195,11 @@ class FoG(SAC):
         if self.target_entropy == "metra":
             # METRA's target entropy is half of SB3's default.
             self.target_entropy = -float(np.prod(self.action_space.shape)) / 2  # type: ignore[arg-type]
+        pixels = isinstance(self.observation_space, spaces.Dict)
+        self.replay_buffer_class = SkillDictReplayBuffer if pixels else SkillReplayBuffer
         super()._setup_model()
         self.phi = MetraPhi(
-            state_dim=self.state_dim,
+            state_shape=self.state_shape,
             skill_dim=self.skill_space.dim,
             net_arch=tuple(self.phi_net_arch),
             learning_rate=self.phi_learning_rate or self.lr_schedule(1),
@@ -197,18 +214,21 @@ class FoG(SAC):
         return {}
 
     @property
-    def state_dim(self) -> int:
-        return int(self.observation_space.shape[0]) - self.skill_space.dim  # type: ignore[index]
+    def state_shape(self) -> tuple[int, ...]:
+        """The shape of what phi reads: ``(state_dim,)`` or frames ``(C, H, W)``."""
+        if isinstance(self.observation_space, spaces.Dict):
+            return tuple(self.observation_space["pixels"].shape)
+        return (int(self.observation_space.shape[0]) - self.skill_space.dim,)  # type: ignore[index]
 
-    def split_observations(self, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """``[s, z]`` -> (s, z)."""
-        return observations[:, : self.state_dim], observations[:, self.state_dim :]
+    def split_observations(self, observations: th.Tensor | dict[str, th.Tensor]) -> tuple[th.Tensor, th.Tensor]:
+        """``[s, z]`` or ``{"pixels", "skill"}`` -> (what phi reads, z)."""
+        return split_skill(observations, self.skill_space.dim)
 
-    def transition_scores(self, batch: SkillReplayBufferSamples) -> th.Tensor:
+    def transition_scores(self, batch: Samples) -> th.Tensor:
         """f(s') of each sampled transition, shape ``(B,)``; METRA overrides this with ones."""
         return batch.scores.squeeze(-1)
 
-    def relabel_rewards(self, batch: SkillReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
+    def relabel_rewards(self, batch: Samples) -> tuple[th.Tensor, th.Tensor]:
         """FoG's reward ``f(s') (phi(s') - phi(s))^T z`` of a minibatch with the CURRENT phi (eq. 6).
 
         :return: rewards of shape ``(B, 1)`` and the scores used, shape ``(B,)``.
@@ -231,7 +251,7 @@ class FoG(SAC):
 
         for gradient_step in range(gradient_steps):
             # 1. minibatch
-            batch: SkillReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore
+            batch: Samples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore
             states, skills = self.split_observations(batch.observations)
             next_states, _ = self.split_observations(batch.next_observations)
             reward_skills = self.skill_space.reward_vector(skills)

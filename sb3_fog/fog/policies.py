@@ -1,14 +1,18 @@
-"""METRA's SAC networks: 2 x 1024, tanh in the actor, ReLU in the twin critics."""
+"""METRA's SAC networks: 2 x 1024, tanh in the actor, ReLU in the twin critics; a CNN each for pixels."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
+
+from sb3_fog.networks import PixelSkillExtractor
 
 
 class MetraPolicy(SACPolicy):
@@ -54,3 +58,75 @@ class MetraPolicy(SACPolicy):
 
 
 MlpPolicy = MetraPolicy
+
+
+class SeparateEncoderCritic(ContinuousCritic):
+    """Twin Q networks, each with its own features extractor (METRA: one CNN per Q).
+
+    :param extra_extractors: the extractors of the 2nd, 3rd, ... Q (the first uses
+        ``features_extractor``).
+    Other parameters are those of SB3's ``ContinuousCritic``.
+    """
+
+    def __init__(self, *args: Any, extra_extractors: list[BaseFeaturesExtractor], **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if len(extra_extractors) != self.n_critics - 1:
+            raise ValueError(f"{self.n_critics} critics need {self.n_critics - 1} extra extractors")
+        self.extra_extractors = nn.ModuleList(extra_extractors)
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
+        extractors = [self.features_extractor, *self.extra_extractors]
+        return tuple(
+            q_net(th.cat([self.extract_features(obs, extractor), actions], dim=1))
+            for q_net, extractor in zip(self.q_networks, extractors)
+        )
+
+    def q1_forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        with th.no_grad():
+            return self.q_networks[0](th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1))
+
+
+class MetraMultiInputPolicy(MetraPolicy):
+    """METRA's pixel networks for FoGWrapper's ``{"pixels", "skill"}`` observations.
+
+    Every network has its own encoder, as in METRA: the actor, each of the twin Qs (and their
+    targets) get a separate :class:`sb3_fog.networks.MetraCNN` (4 conv layers, 48-96-192-384
+    channels) whose 1536 features are concatenated with the skill. phi has its own in
+    :class:`sb3_fog.phi.MetraPhi`. Parameters are :class:`MetraPolicy`'s.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        actor_activation_fn: type[nn.Module] = nn.Tanh,
+        features_extractor_class: type[BaseFeaturesExtractor] = PixelSkillExtractor,
+        **kwargs: Any,
+    ) -> None:
+        kwargs["share_features_extractor"] = False
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            activation_fn=activation_fn,
+            actor_activation_fn=actor_activation_fn,
+            features_extractor_class=features_extractor_class,
+            **kwargs,
+        )
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> SeparateEncoderCritic:
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        extra = [self.make_features_extractor() for _ in range(critic_kwargs["n_critics"] - 1)]
+        return SeparateEncoderCritic(extra_extractors=extra, **critic_kwargs).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.pop("share_features_extractor", None)
+        return data
+
+
+MultiInputPolicy = MetraMultiInputPolicy

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import torch as th
 
-from sb3_fog.buffers import SkillReplayBufferSamples
-from sb3_fog.fog.fog import FoG
+from sb3_fog.fog.fog import FoG, Samples
+
 
 class METRA(FoG):
     """METRA (Park et al., 2024): :class:`sb3_fog.FoG` with the score fixed to 1.
@@ -14,5 +14,5 @@ class METRA(FoG):
     All parameters are :class:`sb3_fog.FoG`'s.
     """
 
-    def transition_scores(self, batch: SkillReplayBufferSamples) -> th.Tensor:
+    def transition_scores(self, batch: Samples) -> th.Tensor:
         return th.ones_like(batch.scores.squeeze(-1))

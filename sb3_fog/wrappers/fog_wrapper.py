@@ -16,7 +16,7 @@ from sb3_fog.wrappers.state_scoring import StateScoring
 
 
 class FoGWrapper(SkillReward):
-    """Turns any Gymnasium env with a flat Box observation into a FoG skill-discovery env.
+    """Turns any Gymnasium env with a flat Box observation (or uint8 frames) into a FoG skill-discovery env.
 
     It stacks three one-job wrappers: :class:`StateScoring` (f(s') every N-th step, if a score is
     given) -> :class:`SkillObservation` (a skill per episode, observation ``[s, z]``) ->
@@ -35,7 +35,9 @@ class FoGWrapper(SkillReward):
     ``info`` carries ``state`` (raw state), ``skill``, ``score``, ``task_reward`` and
     ``skill_reward``. :meth:`set_skill` fixes the skill for evaluation.
 
-    :param env: the environment; its observation must be a 1-D Box.
+    :param env: the environment; its observation must be a 1-D Box, or uint8 frames ``(H, W, 3k)``
+        (then the observation is a Dict ``{"pixels", "skill"}`` for ``"MultiInputPolicy"`` and phi
+        gets METRA's CNN).
     :param skill_dim: D, the number of skill dimensions.
     :param discrete: one-hot skills (centred in the reward) instead of unit-sphere ones.
     :param score: the score f(s') of reached states; ``None`` for plain METRA.
@@ -46,7 +48,8 @@ class FoGWrapper(SkillReward):
     :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
     :param phi_learning_rate: Adam learning rate of the default phi and lambda.
     :param phi_batch_size: minibatch size of online phi steps.
-    :param phi_buffer_size: recent transitions kept for online phi steps.
+    :param phi_buffer_size: recent transitions kept for online phi steps (default: 100,000 states,
+        10,000 frames).
     :param phi_learning_starts: transitions before the first online phi step.
     :param phi_gradient_steps: online phi steps per env step.
     :param device: torch device of the default phi.
@@ -66,7 +69,7 @@ class FoGWrapper(SkillReward):
         phi_net_arch: Sequence[int] = (256, 256),
         phi_learning_rate: float = 1e-4,
         phi_batch_size: int = 256,
-        phi_buffer_size: int = 100_000,
+        phi_buffer_size: int | None = None,
         phi_learning_starts: int = 1_000,
         phi_gradient_steps: int = 1,
         device: str = "cpu",
@@ -81,8 +84,8 @@ class FoGWrapper(SkillReward):
             inner = StateScoring(inner, score, score_every)
         inner = SkillObservation(inner, skills)
         if phi is None:
-            state_dim = inner.get_wrapper_attr("state_dim")
-            phi = MetraPhi(state_dim, skills.dim, net_arch=phi_net_arch, learning_rate=phi_learning_rate).to(device)
+            state_shape = inner.get_wrapper_attr("state_shape")
+            phi = MetraPhi(state_shape, skills.dim, net_arch=phi_net_arch, learning_rate=phi_learning_rate).to(device)
         super().__init__(
             inner,
             phi,
@@ -102,6 +105,10 @@ class FoGWrapper(SkillReward):
     @property
     def state_dim(self) -> int:
         return self.env.get_wrapper_attr("state_dim")
+
+    @property
+    def state_shape(self) -> tuple[int, ...]:
+        return self.env.get_wrapper_attr("state_shape")
 
     def set_skill(self, skill: np.ndarray | None) -> None:
         """Fix the skill of every following episode (``None``: draw one per episode again)."""

@@ -10,21 +10,24 @@ import torch as th
 
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
+from sb3_fog.wrappers.skill_observation import split_skill
 
 
 class TransitionMemory:
     """A ring buffer of (s, s', z_reward) that phi is trained on in the online path.
 
     :param capacity: the number of transitions kept.
-    :param state_dim: the state size.
+    :param state_shape: the shape of what phi reads (``(state_dim,)`` or frames ``(C, H, W)``).
     :param skill_dim: the skill size.
+    :param dtype: the storage type (uint8 for frames).
     """
 
-    def __init__(self, capacity: int, state_dim: int, skill_dim: int) -> None:
+    def __init__(self, capacity: int, state_shape: int | tuple[int, ...], skill_dim: int, dtype: type = np.float32) -> None:
         if capacity < 1:
             raise ValueError(f"capacity must be >= 1, got {capacity}")
-        self.states = np.zeros((capacity, state_dim), dtype=np.float32)
-        self.next_states = np.zeros((capacity, state_dim), dtype=np.float32)
+        shape = (state_shape,) if isinstance(state_shape, int) else tuple(state_shape)
+        self.states = np.zeros((capacity, *shape), dtype=dtype)
+        self.next_states = np.zeros((capacity, *shape), dtype=dtype)
         self.reward_skills = np.zeros((capacity, skill_dim), dtype=np.float32)
         self.capacity = capacity
         self.size = 0
@@ -45,8 +48,9 @@ class TransitionMemory:
 class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Returns FoG's reward ``f(s') * (phi(s') - phi(s))^T z`` (paper eq. 6) instead of the task's.
 
-    It reads ``info["state"]`` and ``info["skill"]`` from an inner
-    :class:`~sb3_fog.wrappers.SkillObservation` and ``info["score"]`` from an inner
+    phi reads the observation without the skill (the state, or the frames channels first) of an inner
+    :class:`~sb3_fog.wrappers.SkillObservation`, the skill comes from ``info["skill"]`` and the score
+    from ``info["score"]`` of an inner
     :class:`~sb3_fog.wrappers.StateScoring` (1 when there is none). The task reward moves to
     ``info["task_reward"]`` and the intrinsic parts to ``info["skill_reward"]``.
 
@@ -63,7 +67,8 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
     :param phi: the phi to use (shareable between several envs).
     :param train_phi: train phi online from the transitions this wrapper sees.
     :param phi_batch_size: minibatch size of online phi steps.
-    :param phi_buffer_size: how many recent transitions phi is trained on.
+    :param phi_buffer_size: how many recent transitions phi is trained on (default: 100,000 states
+        or 10,000 frames, ~0.7 GB for 64x64x9 frames).
     :param phi_learning_starts: transitions to collect before the first phi step.
     :param phi_gradient_steps: phi steps per env step.
     :param seed: seed of the minibatch sampling.
@@ -75,7 +80,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         phi: MetraPhi,
         train_phi: bool = True,
         phi_batch_size: int = 256,
-        phi_buffer_size: int = 100_000,
+        phi_buffer_size: int | None = None,
         phi_learning_starts: int = 1_000,
         phi_gradient_steps: int = 1,
         seed: int | None = None,
@@ -94,18 +99,23 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         )
         gym.Wrapper.__init__(self, env)
         skills: SkillSpace = env.get_wrapper_attr("skill_space")
-        state_dim: int = env.get_wrapper_attr("state_dim")
-        if phi.state_dim != state_dim or phi.skill_dim != skills.dim:
+        state_shape: tuple[int, ...] = env.get_wrapper_attr("state_shape")
+        if phi.state_shape != state_shape or phi.skill_dim != skills.dim:
             raise ValueError(
-                f"phi maps {phi.state_dim} -> {phi.skill_dim} dims, but the env has {state_dim}-dim states "
+                f"phi maps {phi.state_shape} -> {phi.skill_dim} dims, but the env has states of shape {state_shape} "
                 f"and {skills.dim}-dim skills"
             )
+        pixels = len(state_shape) == 3
+        if phi_buffer_size is None:
+            phi_buffer_size = 10_000 if pixels else 100_000
         self.phi = phi
         self.train_phi = train_phi
         self.phi_batch_size = phi_batch_size
         self.phi_learning_starts = max(phi_learning_starts, phi_batch_size)
         self.phi_gradient_steps = phi_gradient_steps
-        self.memory = TransitionMemory(phi_buffer_size, state_dim, skills.dim) if train_phi else None
+        self.memory = (
+            TransitionMemory(phi_buffer_size, state_shape, skills.dim, np.uint8 if pixels else np.float32) if train_phi else None
+        )
         self.intrinsic_reward = True
         self.last_phi_stats: dict[str, float] = {}
         self._skills = skills
@@ -118,7 +128,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
         obs, info = self.env.reset(seed=seed, options=options)
-        self._state = info["state"]
+        self._state = split_skill(obs, self._skills.dim)[0]
         return obs, info
 
     def _phi_device(self) -> th.device:
@@ -129,7 +139,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if self._state is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         info["task_reward"] = float(task_reward)
-        state, next_state = self._state, info["state"]
+        state, next_state = self._state, split_skill(obs, self._skills.dim)[0]
         self._state = next_state
         if not self.intrinsic_reward:
             return obs, 0.0, terminated, truncated, info

@@ -1,0 +1,67 @@
+"""METRA's pixel encoder and the feature extractor for ``{"pixels", "skill"}`` observations."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import torch as th
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+METRA_CNN_CHANNELS = (48, 96, 192, 384)
+
+
+class MetraCNN(nn.Module):
+    """METRA's encoder: 4 conv layers (kernel 4, stride 2, no padding, ELU), 48-96-192-384 channels.
+
+    Takes frames channels first ``(B, C, H, W)`` (C = 3 x stacked frames), either ``uint8`` (scaled to
+    [0, 1] here) or floats already in [0, 1] (what SB3's ``preprocess_obs`` gives policies), and
+    returns the flattened features: 1536 for 64x64 frames (384 channels x 2 x 2).
+
+    Example::
+
+        >>> MetraCNN(in_channels=9)(th.zeros(2, 9, 64, 64, dtype=th.uint8)).shape
+        torch.Size([2, 1536])
+
+    :param in_channels: C.
+    :param channels: the conv widths.
+    """
+
+    def __init__(self, in_channels: int, channels: tuple[int, ...] = METRA_CNN_CHANNELS) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        last = in_channels
+        for width in channels:
+            layers += [nn.Conv2d(last, width, kernel_size=4, stride=2), nn.ELU()]
+            last = width
+        self.net = nn.Sequential(*layers, nn.Flatten())
+
+    def forward(self, frames: th.Tensor) -> th.Tensor:
+        if frames.dtype == th.uint8:
+            frames = frames.float() / 255.0
+        return self.net(frames)
+
+    def output_dim(self, frame_shape: tuple[int, ...]) -> int:
+        with th.no_grad():
+            return int(self(th.zeros(1, *frame_shape, dtype=th.uint8)).shape[1])
+
+
+class PixelSkillExtractor(BaseFeaturesExtractor):
+    """SB3 features extractor for FoGWrapper's pixel observations: ``[MetraCNN(pixels), skill]``.
+
+    SB3 builds one per network that has its own encoder (the actor, each Q with
+    :class:`sb3_fog.fog.MetraMultiInputPolicy`), so no encoder is shared, as in METRA.
+
+    :param observation_space: ``Dict(pixels=Box(uint8, (C, H, W)), skill=Box(D))``.
+    :param channels: the conv widths.
+    """
+
+    def __init__(self, observation_space: gym.spaces.Dict, channels: tuple[int, ...] = METRA_CNN_CHANNELS) -> None:
+        pixels, skill = observation_space["pixels"], observation_space["skill"]
+        cnn = MetraCNN(pixels.shape[0], channels)
+        features = cnn.output_dim(pixels.shape) + int(skill.shape[0])
+        super().__init__(observation_space, features_dim=features)
+        self.cnn = cnn
+
+    def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
+        # SB3's preprocess_obs has already scaled the pixels to [0, 1] floats.
+        return th.cat([self.cnn(observations["pixels"]), observations["skill"].float()], dim=1)
