@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
-from sb3_fog.metrics import Region, flip_percentage, region_share, state_coverage
+from sb3_fog.metrics import Region, flip_percentage, region_share, safe_state_coverage, state_coverage
 
 
 class Predictor(Protocol):
@@ -18,7 +18,7 @@ class Predictor(Protocol):
 
 @dataclass
 class SkillTrajectory:
-    """One evaluation rollout: the skill, the raw states (start included), scores and task rewards."""
+    """One evaluation rollout: the skill, the states the metrics read (start included), scores, task rewards."""
 
     skill: np.ndarray
     states: np.ndarray
@@ -37,12 +37,14 @@ class SkillEvaluation:
     mean_score: float
     mean_episode_length: float
     extra: dict[str, float] = field(default_factory=dict)
+    safe_state_coverage: int | None = None
 
     def metrics(self) -> dict[str, float]:
         values: dict[str, float | None] = {
             "state_coverage": self.state_coverage,
             "flip_percentage": self.flip_percentage,
             "region_share": self.region_share,
+            "safe_state_coverage": self.safe_state_coverage,
             "mean_score": self.mean_score,
             "mean_episode_length": self.mean_episode_length,
         }
@@ -55,6 +57,7 @@ def rollout_skills(
     skills: np.ndarray,
     deterministic: bool = True,
     seed: int = 0,
+    state_key: str = "state",
 ) -> list[SkillTrajectory]:
     """Run one episode per skill with the skill fixed (``model=None``: uniform random actions).
 
@@ -63,6 +66,8 @@ def rollout_skills(
     :param skills: shape ``(n, D)``.
     :param deterministic: use the policy's mean action (METRA's evaluation).
     :param seed: episode ``i`` is reset with seed ``seed + i``.
+    :param state_key: the info key recorded as the trajectory's states (``"true_state"`` for pixel
+        envs, so that frames are not kept).
     """
     set_skill: Callable[[np.ndarray | None], None] = env.get_wrapper_attr("set_skill")
     action_rng = np.random.default_rng(seed)
@@ -71,7 +76,7 @@ def rollout_skills(
         for index, skill in enumerate(skills):
             set_skill(skill)
             obs, info = env.reset(seed=seed + index)
-            states, scores, rewards = [info["state"]], [], []
+            states, scores, rewards = [info[state_key]], [], []
             done = False
             while not done:
                 if model is None:
@@ -80,7 +85,7 @@ def rollout_skills(
                 else:
                     action, _ = model.predict(obs, deterministic=deterministic)
                 obs, _, terminated, truncated, info = env.step(action)
-                states.append(info["state"])
+                states.append(info[state_key])
                 scores.append(info.get("score", 1.0))
                 rewards.append(info.get("task_reward", 0.0))
                 done = terminated or truncated
@@ -100,6 +105,7 @@ def evaluate_skills(
     region: Region | None = None,
     deterministic: bool = True,
     seed: int = 0,
+    safe_region: Region | None = None,
 ) -> SkillEvaluation:
     """Roll out ``n_skills`` evaluation skills and compute the metrics.
 
@@ -122,10 +128,12 @@ def evaluate_skills(
     :param region: a vectorised predicate on cell centres; gives :attr:`SkillEvaluation.region_share`.
     :param deterministic: mean actions.
     :param seed: seed of the skills and of the episode resets.
+    :param safe_region: DoDont's safe region (a vectorised predicate on cell centres); gives
+        :attr:`SkillEvaluation.safe_state_coverage`.
     """
     layout = layout or layout_of(env)
     skills = env.get_wrapper_attr("skill_space").evaluation_skills(n_skills, np.random.default_rng(seed))
-    trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed)
+    trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed, state_key=layout.state_key)
     positions = [t.states[:, list(layout.position_dims)] for t in trajectories]
     flips = None
     if layout.pitch_dim is not None:
@@ -135,6 +143,7 @@ def evaluate_skills(
         state_coverage=state_coverage(positions),
         flip_percentage=flips,
         region_share=region_share(positions, region) if region is not None else None,
+        safe_state_coverage=safe_state_coverage(positions, safe_region) if safe_region is not None else None,
         mean_score=float(np.mean(np.concatenate([t.scores for t in trajectories]))),
         mean_episode_length=float(np.mean([len(t.scores) for t in trajectories])),
     )

@@ -27,14 +27,17 @@ POINT_ID = "sb3_fog/PointNav-v0"
 
 @dataclass(frozen=True)
 class StateLayout:
-    """Indices of the raw observation that the metrics read.
+    """Where the metrics find position and pitch: indices into ``info[state_key]``.
 
     :param position_dims: the coordinates whose 1x1 cells count for coverage (x, or x and y).
     :param pitch_dim: the root pitch angle for the flip metric, or ``None`` if the body cannot flip.
+    :param state_key: the info key of the state to read: ``"state"`` (the raw observation, for state
+        envs) or e.g. ``"true_state"`` (pixel envs, whose observation is frames).
     """
 
     position_dims: tuple[int, ...]
     pitch_dim: int | None = None
+    state_key: str = "state"
 
 
 LAYOUTS: dict[str, StateLayout] = {

@@ -1,0 +1,283 @@
+"""Evaluate a saved skill-discovery model: metrics, a figure of its skills and a video.
+
+Usage::
+
+    python -m sb3_fog.evaluate fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
+    python -m sb3_fog.evaluate fog_ant.zip --env sb3_fog/Ant-v0 --region north --score ant_north
+    python -m sb3_fog.evaluate sac_point.zip --env sb3_fog/PointNav-v0 --algo sac --skill-dim 2
+
+It loads the model (``FoG`` / ``METRA`` / SB3 ``SAC``, on the CPU), rolls out ``--n-skills``
+deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to ``--out``:
+
+* ``metrics.json``: ``{"metrics": {...}, "settings": {...}}``; the metrics are those of
+  :class:`sb3_fog.SkillEvaluation` (state coverage; flip percentage where the body has a pitch;
+  region share and safe state coverage with ``--region``; mean score; mean episode length);
+* ``skills.png``: :func:`sb3_fog.plotting.plot_skill_trajectories`;
+* ``skills.mp4`` (or ``.gif``): the first ``--video-skills`` evaluation rollouts side by side
+  (:func:`sb3_fog.video.record_skill_video`); skipped, with a message, for envs that cannot render
+  ``rgb_array`` frames (the point env).
+
+FoG and METRA models carry their skill space; ``--skill-dim`` / ``--discrete`` are needed only for
+SAC models trained on a :class:`sb3_fog.FoGWrapper`. ``--algo`` is read from the file when left out
+(a file with phi is FoG / METRA, which evaluate alike; otherwise SAC).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.fog import FoG
+from sb3_fog.metra import METRA
+from sb3_fog.metrics import Region
+from sb3_fog.plotting import plot_skill_trajectories
+from sb3_fog.scores import Score, ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.skills import SkillSpace, make_skill_space
+from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
+from sb3_fog.wrappers import FoGWrapper
+
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"fog": FoG, "metra": METRA, "sac": SAC}
+
+# Regions of the plane as predicates on cell centres, and the position dims each one reads.
+REGIONS: dict[str, tuple[int, Region]] = {
+    "north": (1, lambda cells: cells[:, 1] > 0.0),
+    "south": (1, lambda cells: cells[:, 1] < 0.0),
+    "east": (0, lambda cells: cells[:, 0] > 0.0),
+    "west": (0, lambda cells: cells[:, 0] < 0.0),
+}
+
+# The ready state scores (alpha = 0), for a meaningful mean score.
+SCORES: dict[str, Callable[[], Score]] = {
+    "halfcheetah_not_flipped": halfcheetah_not_flipped,
+    "ant_north": ant_north,
+    "point_north": point_north,
+}
+
+
+def named_region(name: str, layout: StateLayout) -> Region:
+    """The region ``name`` (north: y > 0, south: y < 0, east: x > 0, west: x < 0) for ``layout``.
+
+    :raises ValueError: for an unknown name, or north / south on 1-D positions (HalfCheetah).
+    """
+    if name not in REGIONS:
+        raise ValueError(f"unknown region {name!r}; choose one of {sorted(REGIONS)}")
+    dim, region = REGIONS[name]
+    if dim >= len(layout.position_dims):
+        raise ValueError(f"region {name!r} needs a y coordinate; this env's positions are 1-D (x only)")
+    return region
+
+
+def detect_algorithm(path: Path) -> str:
+    """``"fog"`` if the saved file holds phi (FoG and METRA evaluate alike), else ``"sac"``."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+    except zipfile.BadZipFile as error:
+        raise ValueError(f"{path} is not a saved SB3 model (not a zip file)") from error
+    return "fog" if "phi.pth" in names else "sac"
+
+
+def _model_path(path: str | Path) -> Path:
+    path = Path(path)
+    # SB3 saves "name" as "name.zip" and loads either spelling.
+    for candidate in (path, path.with_name(path.name + ".zip")):
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"model file not found: {path}")
+
+
+def load_model(path: str | Path, algo: str | None = None) -> BaseAlgorithm:
+    """Load a saved FoG / METRA / SAC model on the CPU (``algo=None``: detected from the file)."""
+    path = _model_path(path)
+    algo = algo or detect_algorithm(path)
+    if algo not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {algo!r}; choose one of {sorted(ALGORITHMS)}")
+    try:
+        return ALGORITHMS[algo].load(path, device="cpu")
+    except (KeyError, ValueError, AttributeError) as error:
+        # SB3's own errors for a file of another algorithm name internal keys only.
+        raise ValueError(f"could not load {path} as {algo}: is --algo right? ({type(error).__name__}: {error})") from error
+
+
+def resolve_skill_space(model: BaseAlgorithm, skill_dim: int | None, discrete: bool) -> SkillSpace:
+    """The model's skill space (FoG / METRA), checked against ``skill_dim`` / ``discrete`` if given."""
+    model_skills: SkillSpace | None = getattr(model, "skill_space", None)
+    if model_skills is None:
+        if skill_dim is None:
+            raise ValueError(f"a {type(model).__name__} model does not store its skills: pass --skill-dim (and --discrete)")
+        return make_skill_space(skill_dim, discrete)
+    if skill_dim is not None and make_skill_space(skill_dim, discrete) != model_skills:
+        raise ValueError(f"--skill-dim {skill_dim}{' --discrete' if discrete else ''} contradicts the model's {model_skills}")
+    return model_skills
+
+
+def evaluate_saved_model(
+    model_path: str | Path,
+    env_id: str,
+    out_dir: str | Path = "evaluation",
+    algo: str | None = None,
+    skill_dim: int | None = None,
+    discrete: bool = False,
+    region: str | None = None,
+    score: str | None = None,
+    n_skills: int = 48,
+    video_skills: int = 4,
+    video_format: str = "mp4",
+    max_episode_steps: int | None = None,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Evaluate a saved model and write ``metrics.json``, ``skills.png`` and a video to ``out_dir``.
+
+    Example::
+
+        report = evaluate_saved_model("fog_halfcheetah.zip", "sb3_fog/HalfCheetah-v0", "eval/")
+        print(report["metrics"]["flip_percentage"])
+
+    :param model_path: the ``.zip`` of ``model.save`` (the suffix may be left out).
+    :param env_id: the registered env id the model was trained on.
+    :param out_dir: the output folder (created if missing).
+    :param algo: ``"fog"``, ``"metra"`` or ``"sac"``; ``None`` detects it from the file.
+    :param skill_dim: the skill dimension of a SAC model (FoG / METRA models store theirs).
+    :param discrete: one-hot skills (SAC models).
+    :param region: ``"north"``, ``"south"``, ``"east"`` or ``"west"``: gives region share and safe
+        state coverage.
+    :param score: a ready score (see :data:`SCORES`) for the mean score; ``None``: every f(s') = 1.
+    :param n_skills: evaluation skills (METRA: 48).
+    :param video_skills: skills in the video (0: no video).
+    :param video_format: ``"mp4"`` (needs imageio-ffmpeg; falls back to gif without it) or ``"gif"``.
+    :param max_episode_steps: a shorter (or longer) episode than the env id's.
+    :param seed: seed of the evaluation skills and episode resets.
+    :return: what ``metrics.json`` holds: ``{"metrics": ..., "settings": ..., "files": ...}``.
+    """
+    if n_skills < 1 or video_skills < 0:
+        raise ValueError(f"need n_skills >= 1 and video_skills >= 0, got {n_skills} and {video_skills}")
+    if video_format not in ("mp4", "gif"):
+        raise ValueError(f"video_format must be 'mp4' or 'gif', got {video_format!r}")
+    if score is not None and score not in SCORES:
+        raise ValueError(f"unknown score {score!r}; choose one of {sorted(SCORES)}")
+    spec = registered_spec(env_id)
+    model = load_model(model_path, algo)
+    skill_space = resolve_skill_space(model, skill_dim, discrete)
+
+    make_kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    base = gym.make(spec, **make_kwargs)
+    env = FoGWrapper(base, skills=skill_space, score=SCORES[score]() if score else None, train_phi=False, phi_net_arch=(8,))
+    env.set_intrinsic_reward(False)  # rollouts ignore rewards
+    if model.observation_space.shape != env.observation_space.shape:
+        raise ValueError(
+            f"the model sees observations of shape {model.observation_space.shape}, but {env_id} with "
+            f"{skill_space} gives {env.observation_space.shape}: wrong env or skills?"
+        )
+    try:
+        layout = layout_of(env)
+    except KeyError as error:
+        raise ValueError(str(error.args[0])) from error
+    region_fn = named_region(region, layout) if region is not None else None
+
+    evaluation = evaluate_skills(
+        model, env, n_skills=n_skills, layout=layout, region=region_fn, seed=seed, safe_region=region_fn
+    )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"figure": "skills.png"}
+    plot_skill_trajectories(evaluation, layout, path=out / files["figure"], title=f"{Path(model_path).stem} on {env_id}")
+
+    if video_skills > 0:
+        video = _write_video(model, env, evaluation, out, video_skills, video_format, seed)
+        if video is not None:
+            files["video"] = video.name
+    env.close()
+
+    report = {
+        "metrics": evaluation.metrics(),
+        "settings": {
+            "model": str(model_path),
+            "algo": type(model).__name__,
+            "env": env_id,
+            "skill_space": repr(skill_space),
+            "n_skills": n_skills,
+            "region": region,
+            "score": score,
+            "max_episode_steps": max_episode_steps,
+            "seed": seed,
+        },
+        "files": files,
+    }
+    (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    return report
+
+
+def _write_video(
+    model: BaseAlgorithm, env: gym.Env, evaluation: SkillEvaluation, out: Path, n: int, video_format: str, seed: int
+) -> Path | None:
+    if video_format == "mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            print("imageio-ffmpeg is not installed: writing skills.gif instead of skills.mp4", file=sys.stderr)
+            video_format = "gif"
+    # The first n evaluation rollouts, with the same skills and reset seeds.
+    skills = np.stack([trajectory.skill for trajectory in evaluation.trajectories[:n]])
+    try:
+        return record_skill_video(
+            model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n,
+            skill_space=env.get_wrapper_attr("skill_space"), seed=seed,
+        )
+    except RenderingUnavailable as error:
+        print(f"video skipped: {error}", file=sys.stderr)
+        return None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_fog.evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("model", help="the saved model (.zip)")
+    parser.add_argument("--env", required=True, help="registered env id, e.g. sb3_fog/HalfCheetah-v0")
+    parser.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help="default: read from the file")
+    parser.add_argument("--skill-dim", type=int, default=None, help="skill dimension (SAC models only)")
+    parser.add_argument("--discrete", action="store_true", help="one-hot skills (SAC models only)")
+    parser.add_argument("--region", choices=sorted(REGIONS), default=None, help="region for share / safe coverage")
+    parser.add_argument("--score", choices=sorted(SCORES), default=None, help="score for the mean score")
+    parser.add_argument("--n-skills", type=int, default=48, help="evaluation skills (default 48)")
+    parser.add_argument("--out", default="evaluation", help="output folder (default ./evaluation)")
+    parser.add_argument("--video-skills", type=int, default=4, help="skills in the video, 0 for none (default 4)")
+    parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4")
+    parser.add_argument("--max-episode-steps", type=int, default=None, help="override the env's episode length")
+    parser.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command line entry point (see the module docstring); bad input exits with status 2 and a message."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    th.set_num_threads(1)  # one observation at a time: one thread is fastest on small CPUs
+    try:
+        report = evaluate_saved_model(
+            args.model, args.env, out_dir=args.out, algo=args.algo, skill_dim=args.skill_dim, discrete=args.discrete,
+            region=args.region, score=args.score, n_skills=args.n_skills, video_skills=args.video_skills,
+            video_format=args.video_format, max_episode_steps=args.max_episode_steps, seed=args.seed,
+        )
+    except (FileNotFoundError, ValueError) as error:
+        parser.error(str(error))
+    for key, value in report["metrics"].items():
+        print(f"{key:>20}: {value:.4g}")
+    print(f"wrote {', '.join(sorted(report['files'].values()))} and metrics.json to {args.out}")
+
+
+if __name__ == "__main__":
+    main()

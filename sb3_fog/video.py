@@ -1,0 +1,288 @@
+"""Videos of skills: a few evaluation skills rolled out side by side in one mp4 or gif.
+
+Each skill gets its own render env, and all of them step in lockstep: frame ``t`` of the video is
+a grid of frame ``t`` of every skill (up to 2 columns: 4 skills make a 2 x 2 grid), so the skills
+can be compared at a glance and only one frame per skill is held in memory. A skill whose episode
+ends early holds its last frame. A bar above each tile has the skill's colour in
+:func:`sb3_fog.plotting.plot_skill_trajectories`. Episode ``i`` is reset with seed ``seed + i``
+as in :func:`sb3_fog.evaluate_skills`, so with the same seed and skills (the first ``k``
+evaluation skills) the video shows the first ``k`` evaluated rollouts.
+
+MuJoCo renders headless through EGL (``MUJOCO_GL=egl`` unless already set). Shadows, reflections
+and multisampling are switched off: they cost ~25x the render time (~60 ms to ~2 ms for a 160 x 120
+frame on a CPU) and are not needed to see what a skill does.
+
+The file type follows the suffix: ``.mp4`` needs the ``imageio-ffmpeg`` package, ``.gif`` uses
+imageio's pillow plugin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.envs.registration import EnvSpec, load_env_creator
+from gymnasium.wrappers import TimeLimit
+
+from sb3_fog.evaluation import Predictor
+from sb3_fog.plotting import skill_colors
+from sb3_fog.skills import DiscreteSkills, SkillSpace
+from sb3_fog.wrappers import FoGWrapper
+
+EnvSource = str | EnvSpec | Callable[[], gym.Env]
+
+DEFAULT_RENDER_KWARGS: dict[str, Any] = {"width": 160, "height": 120}
+VIDEO_SUFFIXES = (".mp4", ".gif")
+_COLOR_BAR = 4  # pixels of the skill-coloured bar above each tile
+_MAX_COLUMNS = 2
+
+
+class RenderingUnavailable(RuntimeError):
+    """The environment cannot render ``rgb_array`` frames (e.g. ``sb3_fog/PointNav-v0``)."""
+
+
+def registered_spec(env_id: str) -> EnvSpec:
+    """The :class:`EnvSpec` of a registered id, or a ``ValueError`` that lists the ``sb3_fog/`` ids."""
+    try:
+        return gym.spec(env_id)
+    except gym.error.Error as error:
+        known = sorted(name for name in gym.registry if name.startswith("sb3_fog/"))
+        raise ValueError(f"unknown env id {env_id!r} ({error}); sb3_fog registers {known}") from error
+
+
+def render_spec_of(env: gym.Env) -> EnvSpec:
+    """The spec that rebuilds ``env``'s base environment with its time limit, without its wrappers.
+
+    The callback uses it to make render envs that match the evaluation env (e.g. one made with
+    ``gym.make(id, max_episode_steps=20)`` and wrapped in :class:`sb3_fog.FoGWrapper`).
+    """
+    spec = env.unwrapped.spec
+    if spec is None:
+        raise RenderingUnavailable(
+            f"{env.unwrapped} was not made with gym.make, so it cannot be rebuilt for rendering; "
+            "pass the video env explicitly (an env id or a factory)"
+        )
+    max_steps = spec.max_episode_steps
+    layer: gym.Env = env
+    while isinstance(layer, gym.Wrapper):
+        if isinstance(layer, TimeLimit):
+            max_steps = layer._max_episode_steps
+            break
+        layer = layer.env
+    return dataclasses.replace(spec, max_episode_steps=max_steps, additional_wrappers=())
+
+
+def _render_modes(spec: EnvSpec) -> list[str]:
+    creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    return list(getattr(creator, "metadata", {}).get("render_modes", []))
+
+
+def _load_triton_before_gl() -> None:
+    # CUDA builds of torch import triton lazily (at the first optimizer or compile). triton's bundled
+    # LLVM segfaults when it loads after Mesa's software renderer (llvmpipe, behind EGL here) is in
+    # the process; loaded first, both work. Nothing happens where triton is not installed.
+    if importlib.util.find_spec("triton") is not None:
+        import triton  # noqa: F401
+
+
+def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = None) -> gym.Env:
+    """An env that renders ``rgb_array`` frames.
+
+    :param source: a registered id or an :class:`EnvSpec` (made with ``render_mode="rgb_array"``
+        and ``render_kwargs``), or a factory that returns an env already in ``rgb_array`` mode.
+    :param render_kwargs: extra ``gym.make`` arguments for ids and specs (default: 160 x 120 frames,
+        the ``width`` and ``height`` of MuJoCo envs).
+    :raises RenderingUnavailable: when the env has no ``rgb_array`` render mode.
+    """
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo makes its first GL context
+    _load_triton_before_gl()
+    if callable(source) and not isinstance(source, EnvSpec):
+        env = source()
+        if env.render_mode != "rgb_array":
+            raise RenderingUnavailable(f"the env factory made an env with render_mode={env.render_mode!r}, not 'rgb_array'")
+        return env
+    spec = registered_spec(source) if isinstance(source, str) else source
+    modes = _render_modes(spec)
+    if "rgb_array" not in modes:
+        raise RenderingUnavailable(f"{spec.id} cannot render rgb_array frames (its render modes: {modes})")
+    kwargs = DEFAULT_RENDER_KWARGS if render_kwargs is None else render_kwargs
+    # The env checker would render one extra frame per env: a known env needs no checking here.
+    return gym.make(spec, render_mode="rgb_array", disable_env_checker=True, **kwargs)
+
+
+def _speed_up_mujoco(env: gym.Env) -> None:
+    """Switch off multisampling (before the first render) and shadows / reflections (after)."""
+    model = getattr(env.unwrapped, "model", None)
+    if model is not None and hasattr(model, "vis"):
+        model.vis.quality.offsamples = 0
+
+
+def _strip_scene_effects(env: gym.Env) -> None:
+    renderer = getattr(env.unwrapped, "mujoco_renderer", None)
+    viewer = getattr(renderer, "viewer", None)
+    scene = getattr(viewer, "scn", None)
+    if scene is None:
+        return
+    import mujoco
+
+    for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+        scene.flags[flag] = 0
+
+
+def _frame(env: gym.Env) -> np.ndarray:
+    frame = env.render()
+    if not isinstance(frame, np.ndarray) or frame.ndim != 3 or frame.shape[2] not in (3, 4):
+        raise RenderingUnavailable(f"render() returned {type(frame).__name__}, not an H x W x 3 rgb array")
+    return np.ascontiguousarray(frame[:, :, :3], dtype=np.uint8)
+
+
+def _grid(tiles: list[np.ndarray], colors: np.ndarray) -> np.ndarray:
+    """Tiles (with a colour bar on top) in rows of up to 2, padded to multiples of 16 pixels."""
+    height, width = tiles[0].shape[:2]
+    columns = min(_MAX_COLUMNS, len(tiles))
+    rows = -(-len(tiles) // columns)
+    tile_height = height + _COLOR_BAR
+    # Video codecs work on 16 x 16 blocks: padding here keeps imageio from rescaling the frames.
+    canvas = np.zeros((-(-rows * tile_height // 16) * 16, -(-columns * width // 16) * 16, 3), dtype=np.uint8)
+    for index, (tile, color) in enumerate(zip(tiles, colors, strict=True)):
+        top, left = (index // columns) * tile_height, (index % columns) * width
+        canvas[top : top + _COLOR_BAR, left : left + width] = (np.asarray(color[:3]) * 255).astype(np.uint8)
+        canvas[top + _COLOR_BAR : top + tile_height, left : left + width] = tile
+    return canvas
+
+
+def _open_writer(path: Path, fps: float) -> Any:
+    import imageio.v2 as imageio
+
+    if path.suffix == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError as error:
+            raise ImportError(
+                "writing .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); or write a .gif"
+            ) from error
+        return imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264", quality=6)
+    # GIF frame durations are in milliseconds (stored in 10 ms steps); loop=0 repeats forever.
+    return imageio.get_writer(path, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
+
+
+def record_skill_video(
+    model: Predictor | None,
+    env_id_or_factory: EnvSource,
+    skills: np.ndarray,
+    path: str | Path,
+    fps: float = 30,
+    max_skills: int = 4,
+    render_kwargs: dict[str, Any] | None = None,
+    skill_space: SkillSpace | None = None,
+    deterministic: bool = True,
+    seed: int = 0,
+    frame_every: int = 1,
+) -> Path:
+    """Roll out the first ``max_skills`` skills in lockstep and write them side by side to ``path``.
+
+    Example (HalfCheetah renders; the point env does not and raises :class:`RenderingUnavailable`)::
+
+        model = FoG.load("fog_halfcheetah.zip", device="cpu")
+        skills = model.skill_space.evaluation_skills(4, np.random.default_rng(0))
+        record_skill_video(model, "sb3_fog/HalfCheetah-v0", skills, "skills.mp4")
+
+    :param model: anything with SB3's ``predict`` on ``[s, z]`` observations; ``None``: random actions.
+    :param env_id_or_factory: a registered id or :class:`EnvSpec` (made with
+        ``render_mode="rgb_array"`` and ``render_kwargs``), or a factory returning an env in
+        ``rgb_array`` mode. A plain env is wrapped in :class:`sb3_fog.FoGWrapper` with the skill
+        space; an env that already is one is used as it is.
+    :param skills: shape ``(n, D)``; the first ``max_skills`` are recorded.
+    :param path: the ``.mp4`` or ``.gif`` file to write.
+    :param fps: frames per second of the video.
+    :param max_skills: the most skills in the video.
+    :param render_kwargs: ``gym.make`` arguments for ids (default ``{"width": 160, "height": 120}``).
+    :param skill_space: the skill space; by default ``model.skill_space`` (FoG / METRA models).
+    :param deterministic: mean actions (as in evaluation).
+    :param seed: episode ``i`` is reset with seed ``seed + i``.
+    :param frame_every: keep every ``frame_every``-th frame (2 halves the file).
+    :return: the path written.
+    :raises RenderingUnavailable: when the env cannot render ``rgb_array`` frames.
+    """
+    path = Path(path)
+    if path.suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"the video file must end in one of {VIDEO_SUFFIXES}, got {path.name!r}")
+    if frame_every < 1 or max_skills < 1 or fps <= 0:
+        raise ValueError(f"need frame_every >= 1, max_skills >= 1 and fps > 0; got {frame_every}, {max_skills}, {fps}")
+    skill_space = skill_space if skill_space is not None else getattr(model, "skill_space", None)
+    if skill_space is None:
+        raise ValueError("the model has no skill_space (a stock SB3 model?): pass skill_space=")
+    skills = np.atleast_2d(np.asarray(skills, dtype=np.float32))[:max_skills]
+    if len(skills) == 0:
+        raise ValueError("no skills to record")
+    skills = np.stack([skill_space.validate(skill) for skill in skills])
+
+    envs: list[gym.Env] = []
+    writer = None
+    try:
+        for _ in skills:
+            envs.append(_skill_env(make_render_env(env_id_or_factory, render_kwargs), skill_space))
+        observations = []
+        for index, (env, skill) in enumerate(zip(envs, skills, strict=True)):
+            env.get_wrapper_attr("set_skill")(skill)
+            _speed_up_mujoco(env)
+            observations.append(env.reset(seed=seed + index)[0])
+        # The first render creates each viewer; its scene flags can only be switched off after that.
+        for env in envs:
+            _frame(env)
+            _strip_scene_effects(env)
+        tiles = [_frame(env) for env in envs]
+        colors = skill_colors(skills, discrete=isinstance(skill_space, DiscreteSkills))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        writer = _open_writer(path, fps)
+        writer.append_data(_grid(tiles, colors))
+        running = [True] * len(envs)
+        step = 0
+        action_rng = np.random.default_rng(seed)
+        while any(running):
+            step += 1
+            keep = step % frame_every == 0
+            for index, env in enumerate(envs):
+                if not running[index]:
+                    continue
+                if model is None:
+                    action = action_rng.uniform(env.action_space.low, env.action_space.high).astype(env.action_space.dtype)
+                else:
+                    action, _ = model.predict(observations[index], deterministic=deterministic)
+                observations[index], _, terminated, truncated, _ = env.step(action)
+                running[index] = not (terminated or truncated)
+                if keep or not running[index]:  # render only the frames that are written (or held)
+                    tiles[index] = _frame(env)
+            if keep or not any(running):
+                writer.append_data(_grid(tiles, colors))
+    except BaseException:
+        if writer is not None:  # leave no half-written video behind
+            writer.close()
+            writer = None
+            path.unlink(missing_ok=True)
+        raise
+    finally:
+        if writer is not None:
+            writer.close()
+        for env in envs:
+            env.close()
+    return path
+
+
+def _skill_env(env: gym.Env, skill_space: SkillSpace) -> gym.Env:
+    try:
+        env.get_wrapper_attr("set_skill")
+    except AttributeError:
+        # The reward is not needed for a video: no phi training, no reward computation.
+        env = FoGWrapper(env, skills=skill_space, train_phi=False, phi_net_arch=(8,))
+    else:
+        if env.get_wrapper_attr("skill_space") != skill_space:
+            raise ValueError(f"the env's skills {env.get_wrapper_attr('skill_space')} differ from {skill_space}")
+    env.get_wrapper_attr("set_intrinsic_reward")(False)
+    return env

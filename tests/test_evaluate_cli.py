@@ -1,0 +1,88 @@
+import json
+
+import gymnasium as gym
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from conftest import tiny_fog
+from stable_baselines3 import SAC
+
+from sb3_fog import FoGWrapper
+from sb3_fog.envs import LAYOUTS
+from sb3_fog.evaluate import main, named_region
+
+
+def short_env(env_id, skill_dim, steps=20):
+    return FoGWrapper(gym.make(env_id, max_episode_steps=steps), skill_dim=skill_dim, phi_net_arch=(8,))
+
+
+@pytest.fixture(scope="module")
+def cheetah_model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("models") / "fog_cheetah.zip"
+    tiny_fog(short_env("sb3_fog/HalfCheetah-v0", skill_dim=4)).learn(160).save(path)
+    return path
+
+
+def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
+    out = tmp_path / "eval"
+    # the skill space comes from the model; the path may omit .zip as in SB3
+    main([str(cheetah_model.with_suffix("")), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "2",
+          "--max-episode-steps", "20", "--score", "halfcheetah_not_flipped", "--region", "east", "--out", str(out)])
+    report = json.loads((out / "metrics.json").read_text())
+    assert set(report["metrics"]) == {
+        "state_coverage", "flip_percentage", "region_share", "safe_state_coverage", "mean_score", "mean_episode_length"
+    }
+    assert report["metrics"]["mean_episode_length"] == 20.0
+    assert report["settings"]["skill_space"] == "ContinuousSkills(dim=4)" and report["settings"]["algo"] == "FoG"
+    assert report["files"] == {"figure": "skills.png", "video": "skills.mp4"}
+    assert iio.imread(out / "skills.png").ndim == 3
+    assert iio.imread(out / "skills.mp4", plugin="FFMPEG").shape[0] == 21
+    printed = capsys.readouterr().out
+    assert "state_coverage" in printed and "flip_percentage" in printed
+
+
+def test_cli_gif_video(cheetah_model, tmp_path):
+    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2", "--video-skills", "1",
+          "--video-format", "gif", "--max-episode-steps", "10", "--out", str(tmp_path)])
+    frames = iio.imread(tmp_path / "skills.gif", plugin="pillow")
+    assert frames.ndim == 4 and frames.shape[-1] in (3, 4)
+
+
+def test_cli_sac_model_on_the_point_env_needs_the_skill_dim_and_skips_video(tmp_path, capsys):
+    path = tmp_path / "sac_point.zip"
+    SAC("MlpPolicy", short_env("sb3_fog/PointNav-v0", skill_dim=2), policy_kwargs={"net_arch": [8]}, device="cpu").save(path)
+    base = [str(path), "--env", "sb3_fog/PointNav-v0", "--n-skills", "4", "--out", str(tmp_path / "eval")]
+    with pytest.raises(SystemExit) as exit_info:
+        main(base)
+    assert exit_info.value.code == 2 and "--skill-dim" in capsys.readouterr().err
+    main([*base, "--skill-dim", "2", "--region", "north"])
+    assert "video skipped" in capsys.readouterr().err
+    report = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert {"region_share", "safe_state_coverage"} <= set(report["metrics"]) and "flip_percentage" not in report["metrics"]
+    assert report["files"] == {"figure": "skills.png"} and report["settings"]["algo"] == "SAC"
+
+
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        (["missing.zip", "--env", "sb3_fog/HalfCheetah-v0"], "model file not found"),
+        (["MODEL", "--env", "sb3_fog/NoSuchEnv-v0"], "unknown env id"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--region", "north"], "needs a y coordinate"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--skill-dim", "2"], "contradicts the model"),
+        (["MODEL", "--env", "sb3_fog/PointNav-v0"], "wrong env or skills"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--region", "up"], "invalid choice"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--algo", "sac"], "is --algo right?"),
+    ],
+)
+def test_cli_reports_bad_input(cheetah_model, tmp_path, capsys, arguments, message):
+    arguments = [str(cheetah_model) if a == "MODEL" else a for a in arguments]
+    with pytest.raises(SystemExit) as exit_info:
+        main([*arguments, "--out", str(tmp_path)])
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_named_regions():
+    region = named_region("north", LAYOUTS["sb3_fog/Ant-v0"])
+    assert region(np.array([[0.5, 0.5], [0.5, -0.5]])).tolist() == [True, False]
+    with pytest.raises(ValueError, match="unknown region"):
+        named_region("up", LAYOUTS["sb3_fog/Ant-v0"])
