@@ -19,7 +19,6 @@ imageio's pillow plugin.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 from gymnasium.envs.registration import EnvSpec, load_env_creator
 from gymnasium.wrappers import TimeLimit
 
+from sb3_fog.envs.rendering import load_triton_before_gl
 from sb3_fog.evaluation import Predictor
 from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
@@ -83,14 +83,6 @@ def _render_modes(spec: EnvSpec) -> list[str]:
     return list(getattr(creator, "metadata", {}).get("render_modes", []))
 
 
-def _load_triton_before_gl() -> None:
-    # CUDA builds of torch import triton lazily (at the first optimizer or compile). triton's bundled
-    # LLVM segfaults when it loads after Mesa's software renderer (llvmpipe, behind EGL here) is in
-    # the process; loaded first, both work. Nothing happens where triton is not installed.
-    if importlib.util.find_spec("triton") is not None:
-        import triton  # noqa: F401
-
-
 def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = None) -> gym.Env:
     """An env that renders ``rgb_array`` frames.
 
@@ -101,7 +93,7 @@ def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = No
     :raises RenderingUnavailable: when the env has no ``rgb_array`` render mode.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo makes its first GL context
-    _load_triton_before_gl()
+    load_triton_before_gl()
     if callable(source) and not isinstance(source, EnvSpec):
         env = source()
         if env.render_mode != "rgb_array":

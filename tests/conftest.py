@@ -1,10 +1,14 @@
-import gymnasium as gym
-import numpy as np
-import pytest
-import torch as th
+import os
 
-import sb3_fog  # noqa: F401  (registers the env ids)
-from sb3_fog import FoG, FoGWrapper
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, before anything imports mujoco
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import torch as th  # noqa: E402
+
+import sb3_fog  # noqa: E402, F401  (registers the env ids)
+from sb3_fog import FoG, FoGWrapper  # noqa: E402
 
 th.set_num_threads(1)
 

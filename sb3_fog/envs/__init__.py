@@ -85,3 +85,17 @@ def register_envs() -> None:
 register_envs()
 
 __all__ = ["ANT_ID", "HALFCHEETAH_ID", "LAYOUTS", "POINT_ID", "PointNavEnv", "StateLayout", "layout_of", "register_envs"]
+
+# The pixel envs import StateLayout from here: register them after it exists.
+from sb3_fog.envs.pixel import (  # noqa: E402
+    PIXEL_CHEETAH_ID,
+    PIXEL_HUMANOID_ID,
+    PIXEL_LAYOUTS,
+    PIXEL_PUPPET_ID,
+    PIXEL_QUADRUPED_ID,
+    register_pixel_envs,
+)
+
+LAYOUTS.update(PIXEL_LAYOUTS)
+register_pixel_envs()
+__all__ += ["PIXEL_CHEETAH_ID", "PIXEL_HUMANOID_ID", "PIXEL_PUPPET_ID", "PIXEL_QUADRUPED_ID", "register_pixel_envs"]
