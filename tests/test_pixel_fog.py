@@ -127,3 +127,15 @@ def test_buffer_stores_frames_once_and_keeps_terminal_next_frames():
     assert buffer.nbytes < 2 * 10 * 4 + 10 * 40  # one copy of the 4-byte frames plus small arrays
     # sampling never returns the slot that only holds a provisional next frame
     assert set(buffer.sample(50).observations["pixels"][:, 0, 0, 0].tolist()) <= {1, 2, 10}
+
+
+def test_pixel_fog_on_the_pixel_cheetah_and_its_evaluation():
+    from sb3_fog import evaluate_skills
+
+    env = FoGWrapper(gym.make("sb3_fog/PixelCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(16,))
+    model = tiny_pixel_model(env)
+    model.learn(80)
+    result = evaluate_skills(model, env, n_skills=3)
+    # the metrics read info["true_state"] = [x, z, pitch], not the frames
+    assert result.trajectories[0].states.shape == (21, 3)
+    assert result.flip_percentage is not None and result.state_coverage >= 1
