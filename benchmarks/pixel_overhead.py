@@ -36,8 +36,9 @@ def make_model(env_id: str, n_envs: int, buffer_size: int, score: CLIPScore | No
     venv = DummyVecEnv([lambda: FoGWrapper(gym.make(env_id), skill_dim=4, train_phi=False)] * n_envs)
     if score is not None:
         venv = VecStateScoring(venv, score, score_every=every)
-    # gradient_steps=0: learn() only collects, with the policy (learning_starts=0)
-    return METRA("MultiInputPolicy", venv, learning_starts=0, gradient_steps=0, train_freq=(1, "episode"),
+    # gradient_steps=0: learn() only collects, with the policy (learning_starts=0). SB3 counts
+    # train_freq in steps per env with several envs: 8 envs x 1 step.
+    return METRA("MultiInputPolicy", venv, learning_starts=0, gradient_steps=0, train_freq=(1, "step"),
                  buffer_size=buffer_size, batch_size=256, device="cpu", seed=0)
 
 

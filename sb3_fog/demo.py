@@ -17,10 +17,11 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from sb3_fog.envs import POINT_ID
+from sb3_fog.envs import LAYOUTS, POINT_ID
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
 from sb3_fog.metra import METRA
+from sb3_fog.plotting import plot_skill_trajectories
 from sb3_fog.scores import point_north
 from sb3_fog.wrappers import FoGWrapper
 
@@ -72,25 +73,19 @@ def train_point(method: str, seed: int, timesteps: int, net_width: int = 256) ->
 
 
 def plot_runs(runs: list[PointRun], path: str) -> None:
-    import matplotlib
+    """One panel per run: the 48 skills' x-y trajectories, coloured by skill direction."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(runs), figsize=(4 * len(runs), 4), squeeze=False)
-    for axis, run in zip(axes[0], runs):
-        for trajectory in run.evaluation.trajectories:
-            # colour = the skill's direction, so that similar skills look alike
-            angle = np.arctan2(trajectory.skill[1], trajectory.skill[0])
-            axis.plot(trajectory.states[:, 0], trajectory.states[:, 1], color=plt.cm.hsv((angle + np.pi) / (2 * np.pi)))
+    figure = Figure(figsize=(4 * len(runs), 4))
+    FigureCanvasAgg(figure)
+    for index, run in enumerate(runs):
+        axis = figure.add_subplot(1, len(runs), index + 1)
+        title = f"{run.method}: coverage {run.evaluation.state_coverage}, north {run.evaluation.region_share:.0%}"
+        plot_skill_trajectories(run.evaluation, LAYOUTS[POINT_ID], title=title, axis=axis)
         axis.axhline(0.0, color="grey", lw=0.8, ls="--")
-        axis.set_title(
-            f"{run.method}: coverage {run.evaluation.state_coverage}, north {run.evaluation.region_share:.0%}"
-        )
-        axis.set_aspect("equal", adjustable="datalim")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    figure.tight_layout()
+    figure.savefig(path, dpi=80)
 
 
 def main(argv: list[str] | None = None) -> None:

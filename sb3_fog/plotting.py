@@ -17,6 +17,7 @@ opens, and the backend of a user's interactive session is left alone.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -91,6 +92,7 @@ def plot_skill_trajectories(
     path: str | Path | None = None,
     title: str | None = None,
     discrete: bool | None = None,
+    axis: Any = None,
 ) -> Figure:
     """Plot the trajectories of an evaluation, coloured by skill (see the module docstring).
 
@@ -109,6 +111,7 @@ def plot_skill_trajectories(
     :param path: where to save the figure as PNG (``None``: do not save).
     :param title: the axes' title; by default the coverage (and flips, region share) of the evaluation.
     :param discrete: colour by skill index (one-hot skills) or direction; ``None`` infers it.
+    :param axis: draw into this matplotlib ``Axes`` (e.g. one panel of a comparison) instead of a new figure.
     :return: the figure (not shown; close it or let it be garbage collected).
     """
     if not evaluation.trajectories:
@@ -118,9 +121,12 @@ def plot_skill_trajectories(
         raise ValueError(f"can plot 1-D or 2-D positions, the layout has {n_dims}: {layout.position_dims}")
     skills = np.stack([np.asarray(t.skill, dtype=np.float64) for t in evaluation.trajectories])
     colors = skill_colors(skills, discrete)
-    figure = Figure(figsize=(5.0, 4.5) if n_dims == 2 else (6.0, 4.5))
-    FigureCanvasAgg(figure)  # attach the Agg canvas: savefig and TensorBoard render through it
-    axis = figure.add_subplot()
+    if axis is None:
+        figure = Figure(figsize=(5.0, 4.5) if n_dims == 2 else (6.0, 4.5))
+        FigureCanvasAgg(figure)  # attach the Agg canvas: savefig and TensorBoard render through it
+        axis = figure.add_subplot()
+    else:
+        figure = axis.figure
     if n_dims == 2:
         _plot_xy(axis, evaluation, layout, colors)
     else:

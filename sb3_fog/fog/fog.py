@@ -77,7 +77,9 @@ class FoG(SAC):
     :param batch_size: minibatch size (METRA: 256).
     :param tau: Polyak coefficient (METRA: 5e-3).
     :param gamma: discount (METRA: 0.99).
-    :param train_freq: collect this much between trainings (METRA: 8 trajectories).
+    :param train_freq: collect this much between trainings (METRA: 8 trajectories). With a VecEnv of
+        n envs SB3 only accepts steps: ``(episode_length, "step")`` collects n trajectories in
+        parallel (8 envs: METRA's epoch).
     :param gradient_steps: gradient steps per training (METRA: 50 for states, 200 for pixels).
     :param ent_coef: entropy coefficient; ``"auto_0.01"`` learns it from 0.01 (METRA).
     :param target_entropy: ``"metra"`` for ``-dim(A)/2``, ``"auto"`` for SB3's ``-dim(A)``, or a float.
