@@ -4,6 +4,8 @@ from sb3_fog import envs  # noqa: F401  (registers the sb3_fog/ env ids)
 from sb3_fog.buffers import SkillReplayBuffer
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills, rollout_skills
 from sb3_fog.fog import FoG, MetraPolicy
+from sb3_fog.fr_sac import FRSAC
+from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores import Score, ScoreError, StateScore
@@ -13,6 +15,8 @@ from sb3_fog.wrappers import FoGWrapper, SkillObservation, SkillReward, StateSco
 __version__ = "0.1.0"
 
 __all__ = [
+    "FRSAC",
+    "LSD",
     "METRA",
     "ContinuousSkills",
     "DiscreteSkills",
