@@ -10,6 +10,15 @@ import numpy as np
 from sb3_fog.scores.base import Score, checked_scores
 
 
+def checked_stride(score: Score, score_every: int) -> int:
+    """Validate a score and its stride N (shared by the gym and VecEnv scoring wrappers)."""
+    if not isinstance(score, Score):
+        raise TypeError(f"score must be a sb3_fog.scores.Score (e.g. StateScore(fn)), got {type(score).__name__}")
+    if not isinstance(score_every, (int, np.integer)) or score_every < 1:
+        raise ValueError(f"score_every must be an integer >= 1, got {score_every!r}")
+    return int(score_every)
+
+
 class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Puts the score f(s') of each reached state in ``info["score"]``.
 
@@ -37,12 +46,8 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env, score: Score, score_every: int = 1) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, score=score, score_every=score_every, _disable_deepcopy=True)
         gym.Wrapper.__init__(self, env)
-        if not isinstance(score, Score):
-            raise TypeError(f"score must be a sb3_fog.scores.Score (e.g. StateScore(fn)), got {type(score).__name__}")
-        if not isinstance(score_every, (int, np.integer)) or score_every < 1:
-            raise ValueError(f"score_every must be an integer >= 1, got {score_every!r}")
+        self.score_every = checked_stride(score, score_every)
         self.score = score
-        self.score_every = int(score_every)
         self._steps = 0
         self._held = 1.0
 

@@ -7,6 +7,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from sb3_fog.scores.base import Score, checked_scores
+from sb3_fog.wrappers.state_scoring import checked_stride
 
 
 class VecStateScoring(VecEnvWrapper):
@@ -40,12 +41,8 @@ class VecStateScoring(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, score: Score, score_every: int = 1) -> None:
         super().__init__(venv)
-        if not isinstance(score, Score):
-            raise TypeError(f"score must be a sb3_fog.scores.Score, got {type(score).__name__}")
-        if not isinstance(score_every, (int, np.integer)) or score_every < 1:
-            raise ValueError(f"score_every must be an integer >= 1, got {score_every!r}")
+        self.score_every = checked_stride(score, score_every)
         self.score = score
-        self.score_every = int(score_every)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._held = np.ones(self.num_envs, dtype=np.float32)
 
