@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
-from sb3_fog.metrics import Region, flip_percentage, region_share, safe_state_coverage, state_coverage
+from sb3_fog.metrics import Region, flip_percentage, kitchen_task_coverage, region_share, safe_state_coverage, state_coverage
 
 
 class Predictor(Protocol):
@@ -18,12 +18,14 @@ class Predictor(Protocol):
 
 @dataclass
 class SkillTrajectory:
-    """One evaluation rollout: the skill, the states the metrics read (start included), scores, task rewards."""
+    """One evaluation rollout: the skill, the states the metrics read (start included), scores, task
+    rewards, and (Franka Kitchen) the tasks achieved at any step."""
 
     skill: np.ndarray
     states: np.ndarray
     scores: np.ndarray
     task_rewards: np.ndarray
+    tasks_achieved: set[str] = field(default_factory=set)
 
 
 @dataclass
@@ -38,6 +40,7 @@ class SkillEvaluation:
     mean_episode_length: float
     extra: dict[str, float] = field(default_factory=dict)
     safe_state_coverage: int | None = None
+    task_coverage: int | None = None
 
     def metrics(self) -> dict[str, float]:
         values: dict[str, float | None] = {
@@ -45,6 +48,7 @@ class SkillEvaluation:
             "flip_percentage": self.flip_percentage,
             "region_share": self.region_share,
             "safe_state_coverage": self.safe_state_coverage,
+            "task_coverage": self.task_coverage,
             "mean_score": self.mean_score,
             "mean_episode_length": self.mean_episode_length,
         }
@@ -77,6 +81,7 @@ def rollout_skills(
             set_skill(skill)
             obs, info = env.reset(seed=seed + index)
             states, scores, rewards = [info[state_key]], [], []
+            tasks = set(info.get("tasks_achieved", ()))
             done = False
             while not done:
                 if model is None:
@@ -88,9 +93,10 @@ def rollout_skills(
                 states.append(info[state_key])
                 scores.append(info.get("score", 1.0))
                 rewards.append(info.get("task_reward", 0.0))
+                tasks.update(info.get("tasks_achieved", ()))
                 done = terminated or truncated
             trajectories.append(
-                SkillTrajectory(np.asarray(skill), np.stack(states), np.asarray(scores), np.asarray(rewards))
+                SkillTrajectory(np.asarray(skill), np.stack(states), np.asarray(scores), np.asarray(rewards), tasks)
             )
     finally:
         set_skill(None)
@@ -144,6 +150,7 @@ def evaluate_skills(
         flip_percentage=flips,
         region_share=region_share(positions, region) if region is not None else None,
         safe_state_coverage=safe_state_coverage(positions, safe_region) if safe_region is not None else None,
+        task_coverage=kitchen_task_coverage([t.tasks_achieved for t in trajectories]) if layout.counts_tasks else None,
         mean_score=float(np.mean(np.concatenate([t.scores for t in trajectories]))),
         mean_episode_length=float(np.mean([len(t.scores) for t in trajectories])),
     )

@@ -6,7 +6,7 @@ All functions take a list of trajectories, one per evaluation skill, each an arr
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -69,3 +69,37 @@ def flip_percentage(pitches: Sequence[np.ndarray]) -> float:
         raise ValueError("flip_percentage needs at least one trajectory")
     flipped = [bool(is_flipped(pitch).any()) for pitch in pitches]
     return 100.0 * float(np.mean(flipped))
+
+
+def tasks_achieved_per_trajectory(
+    infos_per_trajectory: Sequence[Iterable[Mapping[str, Any]]], key: str = "tasks_achieved"
+) -> list[set[str]]:
+    """The tasks achieved at any step of each trajectory, from the ``info`` dicts of its steps.
+
+    Example: ``tasks_achieved_per_trajectory([[{"tasks_achieved": []}, {"tasks_achieved": ["kettle"]}]])``
+    is ``[{"kettle"}]``.
+
+    :param infos_per_trajectory: per trajectory, the ``info`` of its reset and of every step.
+    :param key: the info key that lists the tasks achieved at a step (the kitchen envs' ``tasks_achieved``).
+    """
+    return [{task for info in infos for task in info[key]} for infos in infos_per_trajectory]
+
+
+def kitchen_task_coverage(tasks_per_trajectory: Sequence[Iterable[str]]) -> int:
+    """METRA's Kitchen metric: the number of distinct tasks achieved by any trajectory at any step.
+
+    Example: ``kitchen_task_coverage([["microwave"], ["microwave", "kettle"], []])`` is 2.
+
+    :param tasks_per_trajectory: per trajectory, the tasks it achieved (e.g. from
+        :func:`tasks_achieved_per_trajectory`).
+    :raises TypeError: when a trajectory's tasks are a single string (which would count its letters).
+    """
+    tasks: set[str] = set()
+    for trajectory_tasks in tasks_per_trajectory:
+        if isinstance(trajectory_tasks, str):
+            raise TypeError(
+                f"each trajectory's tasks must be a collection of task names, got the string {trajectory_tasks!r}; "
+                f"wrap it in a list: [{trajectory_tasks!r}]"
+            )
+        tasks.update(trajectory_tasks)
+    return len(tasks)

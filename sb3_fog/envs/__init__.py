@@ -33,11 +33,14 @@ class StateLayout:
     :param pitch_dim: the root pitch angle for the flip metric, or ``None`` if the body cannot flip.
     :param state_key: the info key of the state to read: ``"state"`` (the raw observation, for state
         envs) or e.g. ``"true_state"`` (pixel envs, whose observation is frames).
+    :param counts_tasks: the env reports ``info["tasks_achieved"]`` (Franka Kitchen): evaluation then
+        gives the task coverage, the number of distinct tasks any skill achieves.
     """
 
     position_dims: tuple[int, ...]
     pitch_dim: int | None = None
     state_key: str = "state"
+    counts_tasks: bool = False
 
 
 LAYOUTS: dict[str, StateLayout] = {
@@ -99,3 +102,16 @@ from sb3_fog.envs.pixel import (  # noqa: E402
 LAYOUTS.update(PIXEL_LAYOUTS)
 register_pixel_envs()
 __all__ += ["PIXEL_CHEETAH_ID", "PIXEL_HUMANOID_ID", "PIXEL_PUPPET_ID", "PIXEL_QUADRUPED_ID", "register_pixel_envs"]
+
+# Franka Kitchen (gymnasium-robotics); registering imports neither mujoco nor gymnasium-robotics.
+from sb3_fog.envs.kitchen import (  # noqa: E402
+    KITCHEN_ID,
+    KITCHEN_TASKS,
+    PIXEL_KITCHEN_ID,
+    kitchen_layouts,
+    register_kitchen_envs,
+)
+
+LAYOUTS.update(kitchen_layouts())
+register_kitchen_envs()
+__all__ += ["KITCHEN_ID", "KITCHEN_TASKS", "PIXEL_KITCHEN_ID", "register_kitchen_envs"]
