@@ -59,3 +59,12 @@ def test_bad_constructor_arguments():
         StateScore(lambda s: True, alpha=1.5)
     with pytest.raises(TypeError, match="callable"):
         StateScore("not a function")  # type: ignore[arg-type]
+
+
+def test_metra_plus_halfcheetah_score():
+    from sb3_fog.scores import halfcheetah_run_minus_flip
+
+    states = np.zeros((4, 18))
+    states[:, 9] = [0.0, 5.0, -20.0, 20.0]  # x velocity
+    states[:, 2] = [0.0, 0.0, 0.0, np.pi]  # the last one is upside down
+    np.testing.assert_allclose(halfcheetah_run_minus_flip()(states), [0.5, 0.75, 1.0, 0.5])
