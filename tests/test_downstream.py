@@ -1,0 +1,63 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import SAC
+
+from sb3_fog.downstream import GoalReaching, SkillSelection
+from sb3_fog.skills import ContinuousSkills, DiscreteSkills
+
+
+class RecordingSkillPolicy:
+    """A 'skill policy' that moves the point along its skill and records what it was asked."""
+
+    def __init__(self, skills):
+        self.skill_space = skills
+        self.calls = []
+
+    def predict(self, observation, deterministic=True):
+        skill = observation[-self.skill_space.dim :]
+        self.calls.append(skill.copy())
+        direction = skill[:2] if len(skill) >= 2 else np.array([skill[0], 0.0])
+        return direction.astype(np.float32), None
+
+
+def point_task(**kwargs):
+    return GoalReaching(gym.make("sb3_fog/PointNav-v0", start_noise=0.0), **kwargs)
+
+
+def test_skills_change_only_every_k_steps():
+    policy = RecordingSkillPolicy(ContinuousSkills(2))
+    env = SkillSelection(point_task(low=20.0, high=30.0), policy, every=5)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (4,)  # [x, y, goal x, goal y]
+    for action in ([1.0, 0.0], [0.0, 3.0], [-1.0, -1.0]):
+        env.step(np.array(action, dtype=np.float32))
+    calls = np.array(policy.calls)
+    assert len(calls) == 15
+    for block, expected in enumerate(([1, 0], [0, 1], [-0.7071, -0.7071])):
+        np.testing.assert_allclose(calls[5 * block : 5 * block + 5], np.tile(expected, (5, 1)), atol=1e-4)
+
+
+def test_goal_reward_and_discrete_selection():
+    policy = RecordingSkillPolicy(DiscreteSkills(3))
+    env = SkillSelection(point_task(low=3.0, high=3.0 + 1e-6, radius=0.5), policy, every=2)
+    env.reset(seed=0)
+    # the argmax picks skill 0, one-hot (1, 0, 0): it moves along +x only, so the goal at (3, 3) is not reached
+    _, reward, terminated, _, info = env.step(np.array([5.0, -1.0, 0.0], dtype=np.float32))
+    assert reward == 0.0 and not terminated and info["skill"].tolist() == [1.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="low < high"):
+        point_task(low=1.0, high=1.0)
+
+
+def test_reaching_the_goal_pays_10_and_ends():
+    env = point_task(low=2.0, high=2.0 + 1e-6, radius=0.5)
+    env.reset(seed=0)
+    rewards = [env.step(np.array([1.0, 1.0], dtype=np.float32))[1:3] for _ in range(2)]
+    assert rewards == [(0.0, False), (10.0, True)]
+
+
+def test_a_sac_controller_trains_on_frozen_skills():
+    env = SkillSelection(point_task(low=-5.0, high=5.0), RecordingSkillPolicy(ContinuousSkills(2)), every=10)
+    controller = SAC("MlpPolicy", env, learning_starts=10, batch_size=16, policy_kwargs={"net_arch": [16]}, seed=0)
+    controller.learn(40)
+    assert controller.num_timesteps == 40
