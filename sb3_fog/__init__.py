@@ -2,6 +2,7 @@
 
 from sb3_fog import envs  # noqa: F401  (registers the sb3_fog/ env ids)
 from sb3_fog.buffers import SkillReplayBuffer
+from sb3_fog.dodont import DoDont
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills, rollout_skills
 from sb3_fog.fog import FoG, MetraPolicy
 from sb3_fog.fr_sac import FRSAC
@@ -16,6 +17,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "FRSAC",
+    "DoDont",
     "LSD",
     "METRA",
     "ContinuousSkills",

@@ -1,0 +1,26 @@
+"""DoDont and DoDont+ (the paper's demonstration-guided baselines)."""
+
+from sb3_fog.dodont.dodont import DoDont, Relabelled, record_demonstrations, relabel_demonstrations
+from sb3_fog.dodont.instruction import (
+    InstructionNetwork,
+    InstructionScore,
+    TrainingReport,
+    frame_pairs,
+    pair_accuracy,
+    random_shift,
+    train_instruction_network,
+)
+
+__all__ = [
+    "DoDont",
+    "InstructionNetwork",
+    "InstructionScore",
+    "Relabelled",
+    "TrainingReport",
+    "frame_pairs",
+    "pair_accuracy",
+    "random_shift",
+    "record_demonstrations",
+    "relabel_demonstrations",
+    "train_instruction_network",
+]

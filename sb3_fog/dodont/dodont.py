@@ -1,0 +1,90 @@
+"""DoDont and DoDont+: METRA guided by a classifier of do / don't demonstrations."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+from sb3_fog.dodont.instruction import frame_pairs
+from sb3_fog.evaluation import Predictor, rollout_skills
+from sb3_fog.fog.fog import FoG, Samples
+from sb3_fog.scores.base import Score, checked_scores
+
+
+class DoDont(FoG):
+    """DoDont: METRA's reward times ``instruction_coefficient x p(s, s')`` (the frozen instruction net).
+
+    Train an :class:`~sb3_fog.dodont.InstructionNetwork` first (:func:`train_instruction_network`),
+    give the env ``FoGWrapper(env, score=InstructionScore(network))``, and train this: the stored
+    score of each transition is the network's output, scaled by the coefficient (2 in the DoDont
+    paper) at relabelling. With pixel envs both the classifier and the policy see pixels (the FoG
+    paper's setting); for state policies, score frames rendered beside the state.
+
+    :param instruction_coefficient: the scale of the instruction network's output.
+    Other parameters are :class:`sb3_fog.FoG`'s.
+    """
+
+    def __init__(self, policy: Any, env: Any, instruction_coefficient: float = 2.0, **kwargs: Any) -> None:
+        if instruction_coefficient <= 0:
+            raise ValueError(f"instruction_coefficient must be > 0, got {instruction_coefficient}")
+        self.instruction_coefficient = float(instruction_coefficient)
+        super().__init__(policy, env, **kwargs)
+
+    def transition_scores(self, batch: Samples) -> th.Tensor:
+        return self.instruction_coefficient * batch.scores.squeeze(-1)
+
+
+def record_demonstrations(
+    policy: Predictor | None, env: gym.Env, skills: np.ndarray, seed: int = 0, deterministic: bool = True
+) -> list[np.ndarray]:
+    """Roll out ``policy`` (e.g. a trained FoG model; ``None``: random actions) once per skill on a
+    FoGWrapper-wrapped pixel env and return each episode's RGB frames ``(T + 1, H, W, 3)``.
+
+    DoDont uses 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
+    show it.
+    """
+    trajectories = rollout_skills(policy, env, skills, deterministic=deterministic, seed=seed, state_key="state")
+    frames = [t.states for t in trajectories]
+    if frames[0].ndim != 4:
+        raise ValueError("record_demonstrations needs a pixel env: info['state'] must hold frames (H, W, 3k)")
+    return [episode[..., -3:] for episode in frames]
+
+
+@dataclass
+class Relabelled:
+    """DoDont+'s demonstrations after relabelling by a score, and how often the score agreed."""
+
+    do_pairs: np.ndarray
+    dont_pairs: np.ndarray
+    accuracy: float  #: share of pairs whose score label (score of s' > 0.5) equals its video's label
+    moved_to_dont: int
+    moved_to_do: int
+
+
+def relabel_demonstrations(
+    do_episodes: Sequence[np.ndarray], dont_episodes: Sequence[np.ndarray], score: Score
+) -> Relabelled:
+    """DoDont+: relabel demonstration pairs with a foundation-model score (e.g. a binary CLIPScore).
+
+    Pairs of "do" videos whose reached frame scores <= 0.5 move to "don't", and pairs of "don't"
+    videos scoring > 0.5 move to "do" (the FoG paper's appendix; it reports ~70% agreement).
+    """
+    do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
+
+    def desirable(pairs: np.ndarray) -> np.ndarray:
+        reached = np.ascontiguousarray(pairs[:, 3:].transpose(0, 2, 3, 1))  # s' channels last
+        return checked_scores(score, reached) > 0.5
+
+    do_ok, dont_bad = desirable(do_pairs), desirable(dont_pairs)
+    agreement = (do_ok.sum() + (~dont_bad).sum()) / (len(do_pairs) + len(dont_pairs))
+    return Relabelled(
+        do_pairs=np.concatenate([do_pairs[do_ok], dont_pairs[dont_bad]]),
+        dont_pairs=np.concatenate([do_pairs[~do_ok], dont_pairs[~dont_bad]]),
+        accuracy=float(agreement),
+        moved_to_dont=int((~do_ok).sum()),
+        moved_to_do=int(dont_bad.sum()),
+    )

@@ -1,0 +1,94 @@
+"""DoDont / DoDont+ on small synthetic do / don't videos (a square that moves right vs left)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from test_pixel_fog import MovingSquare, tiny_pixel_model
+
+from sb3_fog import FoGWrapper
+from sb3_fog.dodont import (
+    DoDont,
+    InstructionScore,
+    frame_pairs,
+    random_shift,
+    record_demonstrations,
+    relabel_demonstrations,
+    train_instruction_network,
+)
+from sb3_fog.scores import StateScore
+
+
+def square_video(direction, length=12, size=48, seed=0):
+    """A bright square moving by 2 px per frame to the right (+1) or left (-1), from a random start."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.integers(12, size - 17), rng.integers(0, size - 6)
+    frames = np.zeros((length + 1, size, size, 3), np.uint8)
+    for t in range(length + 1):
+        frames[t, y : y + 6, x + 2 * direction * t : x + 2 * direction * t + 6] = 255
+    return frames
+
+
+@pytest.fixture(scope="module")
+def trained():
+    do = [square_video(+1, seed=s) for s in range(4)]
+    dont = [square_video(-1, seed=10 + s) for s in range(4)]
+    network, report = train_instruction_network(frame_pairs(do), frame_pairs(dont), target_accuracy=0.95,
+                                                batch_size=64, learning_rate=1e-3, max_steps=400, check_every=20,
+                                                hidden=64, seed=0)
+    return do, dont, network, report
+
+
+def test_frame_pairs_and_shift():
+    pairs = frame_pairs([square_video(+1, length=3)])
+    assert pairs.shape == (3, 6, 48, 48) and pairs.dtype == np.uint8
+    np.testing.assert_array_equal(pairs[1, :3], pairs[0, 3:])  # s' of one pair is s of the next
+    shifted = random_shift(th.as_tensor(pairs).float())
+    assert shifted.shape == pairs.shape and not th.equal(shifted, th.as_tensor(pairs).float())
+    with pytest.raises(ValueError, match="RGB frames"):
+        frame_pairs([np.zeros((1, 8, 8, 3))])
+
+
+def test_classifier_learns_the_direction_of_motion(trained):
+    do, dont, network, report = trained
+    assert report.reached_target and report.accuracy >= 0.95 and report.losses[-1] < report.losses[0]
+    # unseen videos: the direction, not the position, decides
+    score = InstructionScore(network)
+    new_do = np.concatenate([square_video(+1, seed=99)[:-1], square_video(+1, seed=99)[1:]], axis=-1)
+    new_dont = np.concatenate([square_video(-1, seed=98)[:-1], square_video(-1, seed=98)[1:]], axis=-1)
+    assert score(new_do).mean() > 0.7 and score(new_dont).mean() < 0.3
+
+
+def test_relabelling_by_a_score_moves_pairs_and_reports_agreement(trained):
+    do, dont, _, _ = trained
+    # a "CLIP" that calls a frame desirable when the square is in the right half (wrong for some pairs)
+    right_half = StateScore(lambda frame: frame[..., 0].sum(axis=0).argmax() >= 24, name="right_half", alpha=0.0)
+    result = relabel_demonstrations(do, dont, right_half)
+    total = len(frame_pairs(do)) + len(frame_pairs(dont))
+    assert len(result.do_pairs) + len(result.dont_pairs) == total
+    assert 0.0 < result.accuracy < 1.0 and result.moved_to_dont + result.moved_to_do > 0
+    assert result.accuracy == pytest.approx(1 - (result.moved_to_dont + result.moved_to_do) / total)
+
+
+def test_dodont_uses_the_instruction_score_in_the_reward(trained, tmp_path):
+    _, _, network, _ = trained
+    # the instruction net was trained on 48x48 frames: a 48x48 MovingSquare
+    env = FoGWrapper(gym.wrappers.TransformObservation(MovingSquare(), lambda o: o[8:56, 8:56],
+                                                       gym.spaces.Box(0, 255, (48, 48, 9), np.uint8)),
+                     skill_dim=2, score=InstructionScore(network), phi_net_arch=(16,))
+    model = tiny_pixel_model(env, algorithm=DoDont, instruction_coefficient=2.0)
+    model.learn(60)
+    batch = model.replay_buffer.sample(16)
+    rewards, scores = model.relabel_rewards(batch)
+    th.testing.assert_close(scores, 2.0 * batch.scores[:, 0])
+    assert float(batch.scores.min()) >= 0.0 and float(batch.scores.max()) <= 1.0
+    model.save(tmp_path / "dodont")
+    assert DoDont.load(tmp_path / "dodont", device="cpu").instruction_coefficient == 2.0
+    with pytest.raises(ValueError, match="instruction_coefficient"):
+        DoDont("MultiInputPolicy", env, instruction_coefficient=0.0)
+
+
+def test_demonstrations_are_recorded_from_a_policy():
+    env = FoGWrapper(MovingSquare(episode_length=5), skill_dim=2)
+    videos = record_demonstrations(None, env, np.array([[1.0, 0.0], [0.0, 1.0]]))
+    assert len(videos) == 2 and videos[0].shape == (6, 64, 64, 3)
