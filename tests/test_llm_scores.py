@@ -188,3 +188,12 @@ def test_command_line(provider, tmp_path, capsys, monkeypatch):
     assert llm_main(["check", str(out), "--env", "sb3_fog/HalfCheetah-v0", "--states", "50"]) == 0
     monkeypatch.delenv("ANTHROPIC_API_KEY")
     assert llm_main(args) == 2 and "ANTHROPIC_API_KEY" in capsys.readouterr().err
+
+
+def test_a_pasted_answer_is_checked_and_saved(tmp_path):
+    from sb3_fog.llm import accept_score_answer
+
+    saved = accept_score_answer(GOOD, "sb3_fog/HalfCheetah-v0", "do not flip", tmp_path / "pasted.py", n_states=50)
+    assert "provider: manual" in saved.path.read_text() and "state[17]" in saved.prompt
+    with pytest.raises(ScoreRejected, match="import of 'os'"):
+        accept_score_answer(MALICIOUS, "sb3_fog/HalfCheetah-v0", "do not flip", tmp_path / "bad.py", n_states=50)

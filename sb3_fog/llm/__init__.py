@@ -4,7 +4,14 @@ from sb3_fog.llm.checks import CheckReport, check_source, extract_code
 from sb3_fog.llm.client import LLMError, complete
 from sb3_fog.llm.prompt import DESCRIPTIONS, EnvDescription, build_prompt, describe_env, random_rollout_states
 from sb3_fog.llm.sandbox import TrialReport, trial_run
-from sb3_fog.llm.score_files import GeneratedScore, ScoreRejected, generate_state_score, load_score_file, validate_source
+from sb3_fog.llm.score_files import (
+    GeneratedScore,
+    ScoreRejected,
+    accept_score_answer,
+    generate_state_score,
+    load_score_file,
+    validate_source,
+)
 
 __all__ = [
     "DESCRIPTIONS",
@@ -14,6 +21,7 @@ __all__ = [
     "LLMError",
     "ScoreRejected",
     "TrialReport",
+    "accept_score_answer",
     "build_prompt",
     "check_source",
     "complete",

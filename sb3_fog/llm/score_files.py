@@ -109,6 +109,39 @@ def generate_state_score(
     """
     prompt = build_prompt(describe_env(env_id, state_description, task), intention, alpha)
     answer = complete(prompt, provider=provider, model=model, base_url=base_url, api_key=api_key)
+    return accept_score_answer(
+        answer, env_id, intention, out, alpha=alpha, prompt=prompt, provider=provider,
+        model=model or "(provider default)", n_states=n_states, timeout=timeout, seed=seed,
+    )
+
+
+def accept_score_answer(
+    answer: str,
+    env_id: str,
+    intention: str,
+    out: str | Path,
+    alpha: float = 0.0,
+    prompt: str | None = None,
+    provider: str = "manual",
+    model: str = "unknown",
+    n_states: int = 300,
+    timeout: float = 10.0,
+    seed: int = 0,
+) -> GeneratedScore:
+    """Check an LLM's answer (from any source, e.g. pasted from a chat, as the paper did) and save it.
+
+    The same checks and file as :func:`generate_state_score`, without calling a model: extract the
+    code, static checks, trial run on random-rollout states of ``env_id`` in a separate process, then
+    the reviewed ``.py`` file with its header.
+
+    :param answer: the model's answer (a fenced code block or bare code).
+    :param prompt: the prompt it answered (recorded in the header); by default the one
+        :func:`sb3_fog.llm.build_prompt` makes for the env and intention.
+    :param provider: recorded in the header (``"manual"`` for a pasted answer).
+    :param model: recorded in the header.
+    Other parameters are :func:`generate_state_score`'s.
+    """
+    prompt = prompt or build_prompt(describe_env(env_id), intention, alpha)
     source = extract_code(answer)
     states = random_rollout_states(env_id, n_states, seed)
     function_name, outputs = validate_source(source, states, timeout=timeout)
@@ -118,7 +151,7 @@ def generate_state_score(
         "intention": intention,
         "alpha": f"{alpha:g}",
         "provider": provider,
-        "model": model or "(provider default)",
+        "model": model,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "checks": f"static checks passed; trial run on {n_states} random-rollout states, outputs seen: {values}",
     }
