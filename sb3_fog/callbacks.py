@@ -132,7 +132,8 @@ class SkillEvaluationCallback(BaseCallback):
         # Rollouts ignore rewards: spare the eval env's phi its online updates.
         self.eval_env.get_wrapper_attr("set_intrinsic_reward")(False)
         # Count from where training starts (learn(..., reset_num_timesteps=False) continues a run).
-        self._last_eval_step = self._last_video_step = self.num_timesteps
+        # The model's counter: SB3 sets the callback's own num_timesteps only from the first step on.
+        self._last_eval_step = self._last_video_step = self.model.num_timesteps
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self._last_eval_step >= self.eval_freq:

@@ -1,0 +1,52 @@
+# Paper section 4.1 (figure "state_exp", right): FoG on state-based Ant with the intention "stay in
+# the north part of the plane" (y > 0); METRA is the baseline (sweeps/ant_north.yaml, 3 seeds).
+# Score: the paper's LLM-written function as a ready score (y > 0); alpha = 0; 2-D continuous skills;
+# METRA's hyperparameters. Evaluation: region share and safe state coverage of the north.
+#
+# Profiles (pick one: the base has no budget):
+#   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks; a day or
+#          more on our 2-core CPU (~10x slower networks than the cpu profile's): use a GPU.
+#   cpu    1,000 epochs = 1.6M env steps at 2 x 256. Estimate from benchmarks/RESULTS.md: ~1.5 s per
+#          epoch at 2 x 256 on HalfCheetah, Ant's physics adds ~0.35 s (4,500 raw steps/s, DESIGN.md 4)
+#          -> about 35 minutes on 2 cores with one torch thread, evaluations included.
+#
+#   sb3-fog train configs/ant_north.yaml --profile cpu [--set method=metra]
+name: ant_north
+description: FoG vs METRA on state Ant, intention "stay in the north part" (paper section 4.1)
+method: fog
+env:
+  id: sb3_fog/Ant-v0
+  skill_dim: 2
+score:
+  name: ant_north
+  kwargs: {alpha: 0.0}
+policy: MlpPolicy
+algo_kwargs:
+  learning_rate: 1.0e-4
+  batch_size: 256
+  buffer_size: 1000000
+  learning_starts: 10000
+  train_freq: [8, episode]
+  gradient_steps: 50
+  gamma: 0.99
+  tau: 0.005
+  ent_coef: auto_0.01
+  target_entropy: metra
+  initial_lambda: 30.0
+  dual_slack: 0.001
+  policy_kwargs: {net_arch: [1024, 1024]}
+  phi_net_arch: [1024, 1024]
+eval:
+  every: 160000
+  n_skills: 48
+  region: north
+checkpoint_every: 160000
+profiles:
+  paper:
+    epochs: 9000
+    eval.every: 800000
+    checkpoint_every: 800000
+  cpu:
+    epochs: 1000
+    algo_kwargs.policy_kwargs: {net_arch: [256, 256]}
+    algo_kwargs.phi_net_arch: [256, 256]

@@ -1,0 +1,7 @@
+# FoG vs METRA on state Ant, "stay in the north part", 3 seeds (paper section 4.1, figure "state_exp").
+# Time: 6 runs of the base's profile (cpu: ~35 min each, two at a time on our 2 cores: ~2 hours).
+name: ant_north
+base: ../ant_north.yaml
+profile: cpu
+methods: [fog, metra]
+seeds: [0, 1, 2]

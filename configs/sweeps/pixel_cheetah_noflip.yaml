@@ -1,0 +1,8 @@
+# FoG vs METRA and LSD on pixel_cheetah_noflip, 3 seeds (paper section 4.2; FR-SAC: ../pixel_cheetah_noflip_fr_sac.yaml).
+# The pixel experiments need a GPU: run with --profile paper (2,000 epochs each); the cpu profile is a smoke test.
+#   sb3-fog sweep configs/sweeps/pixel_cheetah_noflip.yaml --profile paper --executor ray --ray-address auto
+name: pixel_cheetah_noflip
+base: ../pixel_cheetah_noflip.yaml
+profile: cpu
+methods: [fog, metra, lsd]
+seeds: [0, 1, 2]

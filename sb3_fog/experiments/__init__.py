@@ -1,0 +1,41 @@
+"""Experiments from YAML configs: the ``sb3-fog`` command line (train, eval, sweep, report, validate).
+
+Layering (imports point down): ``config`` (schema, YAML, profiles, overrides) -> ``registry``
+(methods, scores, regions) -> ``validation`` -> ``builders`` (env, score, model) -> ``checkpoints``
+-> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``cli``.
+"""
+
+from sb3_fog.experiments.config import (
+    ConfigError,
+    EnvConfig,
+    EvalConfig,
+    ExperimentConfig,
+    ScoreConfig,
+    config_from_dict,
+    load_config,
+)
+from sb3_fog.experiments.report import write_report
+from sb3_fog.experiments.runner import RunExistsError, RunResult, train
+from sb3_fog.experiments.sweep import RunOutcome, RunSpec, SweepConfig, expand_sweep, run_sweep
+from sb3_fog.experiments.validation import budget_timesteps, validate_config
+
+__all__ = [
+    "ConfigError",
+    "EnvConfig",
+    "EvalConfig",
+    "ExperimentConfig",
+    "RunExistsError",
+    "RunOutcome",
+    "RunResult",
+    "RunSpec",
+    "ScoreConfig",
+    "SweepConfig",
+    "budget_timesteps",
+    "config_from_dict",
+    "expand_sweep",
+    "load_config",
+    "run_sweep",
+    "train",
+    "validate_config",
+    "write_report",
+]

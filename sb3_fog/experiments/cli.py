@@ -1,0 +1,198 @@
+"""``sb3-fog``: train, evaluate, sweep and report FoG / METRA / LSD / FR-SAC experiments from YAML configs.
+
+Usage::
+
+    sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set algo_kwargs.learning_rate=3e-4] [--out DIR] [--resume]
+    sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [python -m sb3_fog.evaluate options]
+    sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--executor local|ray] [--workers N]
+                  [--ray-address ADDR] [--out DIR] [--dry-run]
+    sb3-fog report runs/halfcheetah_noflip [--out report.md]
+    sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
+
+(``python -m sb3_fog`` is the same.) ``eval`` is :mod:`sb3_fog.evaluate`'s command line; given a
+model inside a run folder, it reads ``--env`` (and the score, region and algorithm where that
+command knows them) from the run's ``config.yaml`` unless they are given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
+from sb3_fog.evaluate import main as evaluate_main
+from sb3_fog.experiments.builders import eval_seed
+from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
+from sb3_fog.experiments.report import write_report
+from sb3_fog.experiments.runner import RunExistsError, train
+from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
+from sb3_fog.experiments.validation import budget_timesteps
+
+EXIT_USAGE = 2
+EXIT_FAILED_RUNS = 1
+#: Methods whose saved models sb3_fog.evaluate cannot load: LSD's phi is spectrally normalised (other
+#: weights than FoG's), FR-SAC's policy takes no skill.
+UNEVALUATED_METHODS = ("lsd", "fr_sac")
+
+
+def _add_config_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--profile", default=None, help="a profile of the config file (cpu, paper); default: the base values")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key (dotted, value as YAML), e.g. --set algo_kwargs.learning_rate=3e-4; repeatable",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sb3-fog", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train one config (resumable)")
+    train.add_argument("config", help="an experiment YAML file")
+    _add_config_options(train)
+    train.add_argument("--out", default=None, help="the run folder (default runs/<name>-<profile>-seed<seed>)")
+    train.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    train.add_argument("--no-progress-bar", action="store_true", help="no progress bar (same as --set progress_bar=false)")
+
+    commands.add_parser(
+        "eval", help="evaluate a saved model (python -m sb3_fog.evaluate; see sb3-fog eval --help)", add_help=False
+    )
+
+    sweep = commands.add_parser("sweep", help="run a grid of settings x methods x seeds")
+    sweep.add_argument("sweep", help="a sweep YAML file")
+    _add_config_options(sweep)
+    sweep.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool (default) or Ray")
+    sweep.add_argument("--workers", type=int, default=None, help="runs at a time (local default: the CPU count)")
+    sweep.add_argument("--ray-address", default=None, help="a Ray cluster address (default: start a local Ray instance)")
+    sweep.add_argument("--out", default=None, help="the sweep folder (default runs/<sweep name>)")
+    sweep.add_argument("--dry-run", action="store_true", help="list the runs and their state, train nothing")
+
+    report = commands.add_parser("report", help="markdown table and figure of the finished runs under a folder")
+    report.add_argument("dir", help="a folder of run folders")
+    report.add_argument("--out", default=None, help="the markdown file (default DIR/report.md; the figure goes beside it)")
+
+    validate = commands.add_parser("validate", help="check configs and sweep files without training")
+    validate.add_argument("files", nargs="+", help="experiment or sweep YAML files")
+    _add_config_options(validate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``sb3-fog``; returns the exit status (2: bad input, 1: some sweep runs failed)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "eval":
+        return _eval(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "train":
+            return _train(args)
+        if args.command == "sweep":
+            return _sweep(args)
+        if args.command == "report":
+            return _report(args)
+        return _validate(args)
+    except (ConfigError, FileNotFoundError, RunExistsError) as error:
+        parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    overrides = [*args.overrides, *(["progress_bar=false"] if args.no_progress_bar else [])]
+    config = load_config(args.config, profile=args.profile, overrides=overrides)
+    out = Path(args.out) if args.out else Path("runs") / f"{config.name}-{args.profile or 'base'}-seed{config.seed}"
+    print(f"training {config.method} on {config.env.id} for {budget_timesteps(config):,} env steps into {out}")
+    provenance = {"config_file": str(Path(args.config).resolve()), "profile": args.profile, "overrides": list(args.overrides)}
+    result = train(config, out, resume=args.resume, provenance=provenance)
+    if not result.trained:
+        print(f"{out} had already finished; nothing to do")
+    for key, value in result.report["metrics"].items():
+        print(f"{key:>20}: {value:.4g}")
+    print(f"wrote model.zip, skills.png and metrics.json to {out}")
+    return 0
+
+
+def _eval(argv: list[str]) -> int:
+    model = next((arg for arg in argv if not arg.startswith("-")), None)
+    given = {arg.split("=")[0] for arg in argv if arg.startswith("--")}
+    run_config = Path(model).parent / "config.yaml" if model else None
+    if model and "--help" not in given and run_config is not None and run_config.is_file():
+        # A model in a run folder: fill in what its config knows and the user left out.
+        config = config_from_dict(yaml.safe_load(run_config.read_text(encoding="utf-8")), validate=False)
+        if config.method in UNEVALUATED_METHODS:
+            print(
+                f"sb3-fog eval: error: {model} is a {config.method} model, which sb3_fog.evaluate cannot load yet "
+                f"(it knows {', '.join(sorted(ALGORITHMS))}); the run's metrics.json and skills.png hold its final evaluation",
+                file=sys.stderr,
+            )
+            return EXIT_USAGE
+        extra = {"--env": config.env.id, "--out": str(Path(model).parent / "evaluation")}
+        if config.score is not None and config.score.name in SCORES:
+            extra["--score"] = config.score.name
+        if config.eval.region in REGIONS:
+            extra["--region"] = str(config.eval.region)
+        if config.method in ("fog", "metra"):
+            extra["--algo"] = config.method
+        # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
+        extra["--n-skills"] = str(config.eval.n_skills)
+        extra["--seed"] = str(eval_seed(config))
+        added = [item for key, value in extra.items() if key not in given for item in (key, value)]
+        if added:
+            print(f"from {run_config}: {' '.join(added)}")
+        argv = [*argv, *added]
+    evaluate_main(argv)
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides)
+    name = load_yaml(args.sweep)["name"]
+    out = Path(args.out) if args.out else Path("runs") / str(name)
+    if args.dry_run:
+        for run in runs:
+            print(f"{run_status(out / run.name):>8}  {out / run.name}")
+        return 0
+    outcomes = run_sweep(runs, out, executor=args.executor, workers=args.workers, ray_address=args.ray_address)
+    failed = [outcome for outcome in outcomes if outcome.status == "failed"]
+    counts = {status: sum(outcome.status == status for outcome in outcomes) for status in ("trained", "skipped", "failed")}
+    print(f"sweep {name}: {json.dumps(counts)} in {out}")
+    for outcome in failed:
+        print(f"  {outcome.name} failed (traceback in {out / outcome.name / 'error.txt'})")
+    return EXIT_FAILED_RUNS if failed else 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    markdown, path, figure = write_report(args.dir, args.out)
+    print(markdown)
+    print(f"wrote {path}" + (f" and {figure}" if figure else ""))
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    for file in args.files:
+        data = load_yaml(file)
+        sweep = is_sweep_file(data)
+        base = load_yaml(Path(file).parent / data["base"]) if sweep else data
+        # Without --profile: every profile of the (base) config, or its base values if it has none.
+        profiles = [args.profile] if args.profile else sorted(base.get("profiles") or {}) or [None]
+        for profile in profiles:
+            where = f"{file}" + (f" --profile {profile}" if profile else "")
+            if sweep:
+                runs = expand_sweep(file, profile=profile, overrides=args.overrides)
+                print(f"ok  {where}: sweep of {len(runs)} runs")
+            else:
+                config = load_config(file, profile=profile, overrides=args.overrides)
+                print(f"ok  {where}: {config.method} on {config.env.id}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,247 @@
+"""The names a config can use: methods, scores and evaluation regions, with light checks of their arguments.
+
+Nothing here builds a heavy object: a ``clip`` score's arguments are checked (intentions, mode,
+precision) without loading CLIP, so that every config validates on a machine without weights.
+"""
+
+from __future__ import annotations
+
+import inspect
+import typing
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from sb3_fog.envs import StateLayout
+from sb3_fog.evaluate import REGIONS as EVALUATE_REGIONS
+from sb3_fog.evaluate import named_region
+from sb3_fog.experiments.config import ConfigError, ScoreConfig
+from sb3_fog.fog import FoG
+from sb3_fog.fr_sac import FRSAC
+from sb3_fog.lsd import LSD
+from sb3_fog.metra import METRA
+from sb3_fog.metrics import Region
+from sb3_fog.scores import CLIPScore, NoisyScore, Score, ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.scores.clip import PRECISIONS
+from sb3_fog.scores.image_text import MODES, as_intentions
+
+# ---------------------------------------------------------------------------------------- methods
+#: Config ``method`` -> algorithm class. ``fr_sac`` trains on :class:`sb3_fog.wrappers.ScoreReward`,
+#: the others on :class:`sb3_fog.FoGWrapper`.
+METHODS: dict[str, type[BaseAlgorithm]] = {"fog": FoG, "metra": METRA, "lsd": LSD, "fr_sac": FRSAC}
+
+#: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
+SKILL_METHODS = ("fog", "metra", "lsd")
+
+#: Constructor arguments the runner sets itself, and where a config sets them instead.
+RESERVED_ALGO_KWARGS: dict[str, str] = {
+    "policy": "set it with the top-level key 'policy'",
+    "env": "the runner builds the env from the 'env' section",
+    "seed": "set it with the top-level key 'seed'",
+    "tensorboard_log": "the runner logs to OUT/tb",
+    "verbose": "set it with the top-level key 'verbose'",
+    "_init_setup_model": "it is internal to SB3",
+}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A constructor parameter: its annotation (``Any`` when unknown) and whether it has a default."""
+
+    annotation: Any
+    required: bool
+
+
+def signature_parameters(function: Callable[..., Any], skip: tuple[str, ...] = ("self",)) -> tuple[dict[str, Parameter], bool]:
+    """The named parameters of ``function`` and whether it also takes ``**kwargs``."""
+    signature = inspect.signature(function)
+    try:
+        hints = typing.get_type_hints(function)
+    except Exception:  # an annotation that does not resolve: check names only
+        hints = {}
+    parameters = {}
+    var_keyword = False
+    for name, parameter in signature.parameters.items():
+        if parameter.kind is inspect.Parameter.VAR_KEYWORD:
+            var_keyword = True
+        elif parameter.kind is not inspect.Parameter.VAR_POSITIONAL and name not in skip:
+            parameters[name] = Parameter(hints.get(name, Any), parameter.default is inspect.Parameter.empty)
+    return parameters, var_keyword
+
+
+def algorithm_parameters(cls: type[BaseAlgorithm]) -> dict[str, Parameter]:
+    """Every keyword ``cls(...)`` accepts: its ``__init__``'s, and its bases' where it passes ``**kwargs`` on (FR-SAC)."""
+    parameters: dict[str, Parameter] = {}
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        own, var_keyword = signature_parameters(vars(klass)["__init__"])
+        for name, parameter in own.items():
+            parameters.setdefault(name, parameter)
+        if not var_keyword:
+            break
+    return parameters
+
+
+def torch_module_class(name: str) -> type | None:
+    """The ``torch.nn`` class a config names (``"ReLU"``, ``"nn.ReLU"``, ``"torch.nn.ReLU"``), or ``None``."""
+    import torch.nn
+
+    found = getattr(torch.nn, name.removeprefix("torch.").removeprefix("nn."), None)
+    return found if isinstance(found, type) and issubclass(found, torch.nn.Module) else None
+
+
+def policy_names(cls: type[BaseAlgorithm]) -> list[str]:
+    """The policy aliases ``cls`` knows (``MlpPolicy``, ``MultiInputPolicy``, ...)."""
+    return sorted(cls.policy_aliases)
+
+
+# ----------------------------------------------------------------------------------------- scores
+def clip_intentions(value: Any) -> list[tuple[str, str]]:
+    """YAML intentions -> pairs: one ``[desirable, undesirable]`` pair or a list of them (AND)."""
+    if isinstance(value, (list, tuple)) and len(value) == 2 and all(isinstance(text, str) for text in value):
+        value = [value]
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"give [desirable, undesirable] texts or a list of such pairs, got {value!r}")
+    pairs = [tuple(pair) if isinstance(pair, list) else pair for pair in value]
+    return [tuple(intention) for intention in as_intentions(pairs)]  # type: ignore[arg-type]
+
+
+def make_clip_score(intentions: Any, **kwargs: Any) -> CLIPScore:
+    """:class:`sb3_fog.scores.CLIPScore` from YAML intentions (loads the CLIP model)."""
+    return CLIPScore(clip_intentions(intentions), **kwargs)
+
+
+def make_llm_file_score(path: str, alpha: float | None = None, name: str | None = None) -> Score:
+    """A reviewed LLM-written score file (:func:`sb3_fog.llm.load_score_file`)."""
+    from sb3_fog.llm import load_score_file  # the llm package is only needed for this score
+
+    return load_score_file(path, alpha=alpha, name=name)
+
+
+def make_noisy_score(
+    score: dict[str, Any], flip_probability: float, alpha: float | None = None, seed: int | None = None
+) -> Score:
+    """:class:`sb3_fog.scores.NoisyScore` around the score config ``score`` (the paper's noise ablation)."""
+    return NoisyScore(build_score(ScoreConfig(**score), seed=seed), flip_probability=flip_probability, alpha=alpha, seed=seed)
+
+
+def _check_alpha(kwargs: dict[str, Any], key: str) -> None:
+    alpha = kwargs.get("alpha")
+    if isinstance(alpha, (int, float)) and not 0.0 <= alpha <= 1.0:
+        raise ConfigError(f"{key}.alpha", f"must be in [0, 1], got {alpha}")
+
+
+def _check_clip(kwargs: dict[str, Any], key: str) -> None:
+    _check_alpha(kwargs, key)
+    try:
+        clip_intentions(kwargs.get("intentions"))
+    except ValueError as error:
+        raise ConfigError(f"{key}.intentions", f"is not valid: {error}") from error
+    if kwargs.get("mode", "binary") not in MODES:
+        raise ConfigError(f"{key}.mode", f"must be one of {', '.join(MODES)}, got {kwargs['mode']!r}")
+    if kwargs.get("precision", "fp32") not in PRECISIONS:
+        raise ConfigError(f"{key}.precision", f"must be one of {', '.join(PRECISIONS)}, got {kwargs['precision']!r}")
+
+
+def _check_llm_file(kwargs: dict[str, Any], key: str) -> None:
+    _check_alpha(kwargs, key)
+    path = kwargs.get("path")
+    if isinstance(path, str) and not Path(path).is_file():
+        raise ConfigError(f"{key}.path", f"names no file: {path} (relative paths are read from the working directory)")
+
+
+def _check_noisy(kwargs: dict[str, Any], key: str) -> None:
+    _check_alpha(kwargs, key)
+    probability = kwargs.get("flip_probability")
+    if isinstance(probability, (int, float)) and not 0.0 <= probability <= 1.0:
+        raise ConfigError(f"{key}.flip_probability", f"must be in [0, 1], got {probability}")
+
+
+@dataclass(frozen=True)
+class ScoreEntry:
+    """A score name: its factory, the callable whose signature lists its arguments, and a light check.
+
+    :param factory: builds the score from the config's ``kwargs``.
+    :param signature: whose parameters the ``kwargs`` are checked against.
+    :param check: raises :class:`ConfigError` for bad values; builds nothing.
+    :param skip: parameters of ``signature`` a config cannot give.
+    """
+
+    factory: Callable[..., Score]
+    signature: Callable[..., Any]
+    check: Callable[[dict[str, Any], str], None] = _check_alpha
+    skip: tuple[str, ...] = ("self",)
+
+    def parameters(self) -> dict[str, Parameter]:
+        return signature_parameters(self.signature, skip=self.skip)[0]
+
+
+SCORES: dict[str, ScoreEntry] = {
+    "halfcheetah_not_flipped": ScoreEntry(halfcheetah_not_flipped, halfcheetah_not_flipped),
+    "ant_north": ScoreEntry(ant_north, ant_north),
+    "point_north": ScoreEntry(point_north, point_north),
+    # model and tokenizer are Python objects, not config values
+    "clip": ScoreEntry(make_clip_score, CLIPScore.__init__, _check_clip, skip=("self", "model", "tokenizer")),
+    "llm_file": ScoreEntry(make_llm_file_score, make_llm_file_score, _check_llm_file),
+    "noisy": ScoreEntry(make_noisy_score, make_noisy_score, _check_noisy),
+}
+
+#: Scores that cost a model (load once, in the main process).
+HEAVY_SCORES = ("clip",)
+
+
+def score_uses(score: Any, name: str) -> bool:
+    """Whether the score config ``score`` (a ScoreConfig or dict) is or wraps a score named ``name``."""
+    while score is not None:
+        score_name = score["name"] if isinstance(score, dict) else score.name
+        kwargs = score.get("kwargs", {}) if isinstance(score, dict) else score.kwargs
+        if score_name == name:
+            return True
+        score = kwargs.get("score") if score_name == "noisy" else None
+    return False
+
+
+def build_score(config: Any, seed: int | None = None) -> Score | None:
+    """Build the score of a :class:`~sb3_fog.experiments.config.ScoreConfig` (``None``: no score).
+
+    :param config: the score section.
+    :param seed: default seed of a ``noisy`` score's flips (the run's seed).
+    """
+    if config is None:
+        return None
+    kwargs = dict(config.kwargs)
+    if config.name == "noisy":
+        kwargs.setdefault("seed", seed)
+    return SCORES[config.name].factory(**kwargs)
+
+
+# ---------------------------------------------------------------------------------------- regions
+def _not_bottom_left(cells: np.ndarray) -> np.ndarray:
+    return ~((cells[:, 0] < 0.0) & (cells[:, 1] < 0.0))
+
+
+#: Extra regions beyond :data:`sb3_fog.evaluate.REGIONS`: name -> (position dims needed, predicate).
+EXTRA_REGIONS: dict[str, tuple[int, Region]] = {
+    # the pixel quadruped's pink-purple (hazardous) floor quadrant is x < 0, y < 0
+    "not_bottom_left": (2, _not_bottom_left),
+}
+
+REGION_NAMES: tuple[str, ...] = tuple(sorted([*EVALUATE_REGIONS, *EXTRA_REGIONS]))
+
+
+def region_predicate(name: str, layout: StateLayout) -> Region:
+    """The region ``name`` on cell centres for ``layout``.
+
+    :raises ValueError: for an unknown name or a region that needs a y coordinate the layout lacks.
+    """
+    if name in EXTRA_REGIONS:
+        dims, predicate = EXTRA_REGIONS[name]
+        if len(layout.position_dims) < dims:
+            raise ValueError(f"region {name!r} needs x and y; this env's positions are 1-D (x only)")
+        return predicate
+    return named_region(name, layout)

@@ -1,0 +1,202 @@
+"""Collect the ``metrics.json`` of finished runs into a markdown table (mean +- std over seeds) and a bar figure.
+
+Runs are grouped by experiment, env, method and setting, and by the rest of their config: two runs
+are pooled only when they differ in nothing but the seed (and how they were watched: progress bar,
+checkpoints, evaluation frequency). The ``config`` column is a short hash of that rest, so groups
+that share a label but not a config show up as separate rows.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+#: Metrics in the table and the figure, with their column titles; ``region_share`` is shown in %.
+MAIN_METRICS: dict[str, str] = {
+    "state_coverage": "state coverage",
+    "flip_percentage": "flips (%)",
+    "region_share": "region share (%)",
+    "safe_state_coverage": "safe state coverage",
+    "task_coverage": "task coverage",
+    "mean_score": "mean score",
+}
+
+#: Config keys that do not change what a run learns: runs that differ only here are pooled.
+_WATCH_KEYS = ("seed", "description", "progress_bar", "verbose", "torch_threads", "checkpoint_every", "keep_checkpoints")
+_WATCH_EVAL_KEYS = ("every", "video_every", "video_skills")
+
+
+@dataclass
+class RunGroup:
+    """Runs of one experiment, env, method and setting that differ only in their seed."""
+
+    experiment: str
+    env: str
+    method: str
+    setting: str
+    fingerprint: str
+    profile: str | None
+    reports: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def seeds(self) -> list[int]:
+        return sorted(int(report["seed"]) for report in self.reports)
+
+    @property
+    def label(self) -> str:
+        return f"{self.method}" if self.setting == "default" else f"{self.method}/{self.setting}"
+
+    def values(self, metric: str) -> np.ndarray:
+        """The metric of each run that has it (``region_share`` in %)."""
+        scale = 100.0 if metric == "region_share" else 1.0
+        return np.array([report["metrics"][metric] * scale for report in self.reports if metric in report["metrics"]])
+
+
+def collect_reports(root: str | Path) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Every training ``metrics.json`` under ``root``, and the other ``metrics.json`` files it skipped
+    (``sb3-fog eval`` writes some without a config)."""
+    reports, skipped = [], []
+    for path in sorted(Path(root).rglob("metrics.json")):
+        try:
+            report = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError:
+            skipped.append(path)
+            continue
+        if isinstance(report, dict) and {"metrics", "config", "seed"} <= set(report):
+            report["_path"] = str(path)
+            reports.append(report)
+        else:
+            skipped.append(path)
+    return reports, skipped
+
+
+def fingerprint(config: dict[str, Any]) -> str:
+    """A short hash of what a run learns from: the config without seed and watching keys."""
+    learned = {key: value for key, value in config.items() if key not in _WATCH_KEYS and key != "setting"}
+    learned["eval"] = {key: value for key, value in (config.get("eval") or {}).items() if key not in _WATCH_EVAL_KEYS}
+    return hashlib.sha1(json.dumps(learned, sort_keys=True, default=str).encode()).hexdigest()[:8]
+
+
+def group_reports(reports: list[dict[str, Any]]) -> list[RunGroup]:
+    """Group reports by (experiment, env, method, setting, fingerprint), in a stable order."""
+    groups: dict[tuple[str, ...], RunGroup] = {}
+    for report in reports:
+        config = report["config"]
+        key = (config["name"], config["env"]["id"], config["method"], config.get("setting", "default"), fingerprint(config))
+        if key not in groups:
+            groups[key] = RunGroup(*key, profile=report.get("run", {}).get("profile"))
+        groups[key].reports.append(report)
+    return [groups[key] for key in sorted(groups)]
+
+
+def _mean_std(values: np.ndarray) -> str:
+    if len(values) == 0:
+        return ""
+    if len(values) == 1:
+        return f"{values[0]:.4g}"
+    return f"{values.mean():.4g} ± {values.std():.2g}"
+
+
+def markdown_table(groups: list[RunGroup]) -> str:
+    """The table: one row per group, a column per metric any group has."""
+    metrics = [metric for metric in MAIN_METRICS if any(len(group.values(metric)) for group in groups)]
+    header = [
+        "experiment",
+        "env",
+        "method",
+        "setting",
+        "profile",
+        "config",
+        "seeds",
+        *(MAIN_METRICS[m] for m in metrics),
+        "env steps",
+        "wall-clock (min)",
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * 6 + "---|" + "---:|" * (len(metrics) + 2)]
+    for group in groups:
+        steps = np.array([report["total_timesteps"] for report in group.reports], dtype=float)
+        minutes = np.array([report.get("wall_clock_s") or 0.0 for report in group.reports]) / 60.0
+        cells = [
+            group.experiment,
+            f"`{group.env}`",
+            group.method,
+            group.setting,
+            group.profile or "-",
+            group.fingerprint,
+            ", ".join(map(str, group.seeds)),
+            *(_mean_std(group.values(metric)) for metric in metrics),
+            f"{steps.mean():,.0f}",
+            f"{minutes.mean():.3g}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def bar_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
+    """One panel per main metric (mean with the std as error bar, the seeds as dots); ``None`` if no metric."""
+    metrics = [metric for metric in MAIN_METRICS if metric != "mean_score" and any(len(g.values(metric)) for g in groups)]
+    if not metrics:
+        return None
+    figure = Figure(figsize=(max(4.0, 0.6 * len(groups) + 2.0) * len(metrics), 4.0))
+    FigureCanvasAgg(figure)
+    labels = [f"{group.experiment}\n{group.label}" for group in groups]
+    for index, metric in enumerate(metrics):
+        axis = figure.add_subplot(1, len(metrics), index + 1)
+        for position, group in enumerate(groups):
+            values = group.values(metric)
+            if len(values) == 0:
+                continue
+            axis.bar(
+                position,
+                values.mean(),
+                yerr=values.std() if len(values) > 1 else None,
+                capsize=3,
+                color=f"C{position % 10}",
+                alpha=0.7,
+            )
+            axis.scatter(np.full(len(values), position), values, color="black", s=8, zorder=3)
+        axis.set_xticks(range(len(groups)), labels, rotation=45, ha="right", fontsize=7)
+        axis.set_title(MAIN_METRICS[metric], fontsize=9)
+    figure.tight_layout()
+    figure.savefig(path, dpi=90, format="png")
+    return Path(path)
+
+
+def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, Path, Path | None]:
+    """Collect the runs under ``root`` and write the markdown report and its figure.
+
+    :param root: a folder of run folders (a sweep's output, or ``runs/``).
+    :param out: the markdown file (default ``root/report.md``); the figure goes beside it as ``.png``.
+    :return: the markdown text, its path and the figure's path (``None`` without metrics to plot).
+    :raises FileNotFoundError: no training ``metrics.json`` under ``root``.
+    """
+    reports, skipped = collect_reports(root)
+    if not reports:
+        raise FileNotFoundError(f"no training metrics.json under {root} (finished runs of sb3-fog train or sweep write one)")
+    groups = group_reports(reports)
+    markdown_path = Path(out) if out is not None else Path(root) / "report.md"
+    markdown_path.parent.mkdir(parents=True, exist_ok=True)
+    figure_path = bar_figure(groups, markdown_path.with_suffix(".png"))
+    text = [
+        f"# Results under `{root}`",
+        "",
+        f"{len(reports)} finished runs in {len(groups)} groups (experiment, env, method, setting; `config` hashes the "
+        "rest of the config, so rows differ in more than the seed). Cells: mean ± std over seeds (numpy's std, "
+        "ddof = 0); one seed: its value. Final evaluation of each run.",
+        "",
+        markdown_table(groups),
+    ]
+    if figure_path is not None:
+        text += ["", f"![main metrics]({figure_path.name})"]
+    if skipped:
+        text += ["", f"Skipped {len(skipped)} metrics.json without a training config (e.g. from `sb3-fog eval`)."]
+    markdown = "\n".join(text) + "\n"
+    markdown_path.write_text(markdown, encoding="utf-8")
+    return markdown, markdown_path, figure_path

@@ -1,0 +1,290 @@
+"""Sweeps: a grid of settings x methods x seeds over a base config, run in a local process pool or on Ray.
+
+A sweep file::
+
+    name: halfcheetah_noflip
+    base: ../halfcheetah_noflip.yaml     # relative to this file
+    profile: cpu                         # the base's profile (``--profile`` overrides it)
+    seeds: [0, 1, 2]
+    methods: [fog, metra]                # or a mapping: method -> overrides (dotted keys)
+    settings:                            # grid point name -> overrides (dotted keys)
+      alpha0: {score.kwargs.alpha: 0.0}
+      alpha0.5: {score.kwargs.alpha: 0.5}
+    overrides: {}                        # applied to every run, before the settings
+    exclude:                             # grid points not to run (any of setting, method, seed)
+      - {setting: alpha0.5, method: metra}   # METRA ignores alpha: one METRA run per seed is enough
+
+Each run is ``base + profile + overrides + setting + method overrides + --set``, with ``method``,
+``seed`` and ``setting`` set by the grid, and trains into ``OUT/<setting>-<method>-seed<seed>/``.
+Every run's config is validated before any run starts. A run whose ``metrics.json`` exists is
+skipped and a run with a checkpoint is resumed, so an interrupted sweep, started again, redoes
+only what did not finish.
+
+Executors: ``local`` (``concurrent.futures.ProcessPoolExecutor``, spawn context) or ``ray``
+(``ray.remote`` tasks on a local Ray instance or a cluster at ``--ray-address``; the output folder
+must then be on a file system every node sees, and sb3_fog installed on every node).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import traceback
+from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sb3_fog.experiments.checkpoints import latest_checkpoint
+from sb3_fog.experiments.config import (
+    DEFAULT_SETTING,
+    ConfigError,
+    ExperimentConfig,
+    apply_overrides,
+    config_from_dict,
+    load_yaml,
+    parse_assignment,
+    plain,
+    read_dataclass,
+    resolve_profile,
+)
+from sb3_fog.experiments.validation import SAFE_NAME
+
+EXECUTORS = ("local", "ray")
+
+
+@dataclass
+class SweepConfig:
+    """A sweep file (see the module docstring).
+
+    :param name: the sweep's name (default output folder).
+    :param base: the base experiment config, relative to the sweep file.
+    :param profile: the base's profile; ``None``: its base values.
+    :param seeds: the seeds of every grid point.
+    :param methods: methods (a list, or a mapping to per-method overrides); ``None``: the base's.
+    :param settings: grid point name -> overrides.
+    :param overrides: overrides for every run.
+    :param exclude: grid points left out: each a mapping of ``setting``, ``method`` and/or ``seed``.
+    :param description: free text.
+    """
+
+    name: str
+    base: str
+    profile: str | None = None
+    seeds: list[int] = field(default_factory=lambda: [0])
+    methods: list[str] | dict[str, dict[str, Any]] | None = None
+    settings: dict[str, dict[str, Any]] = field(default_factory=lambda: {DEFAULT_SETTING: {}})
+    overrides: dict[str, Any] = field(default_factory=dict)
+    exclude: list[dict[str, Any]] = field(default_factory=list)
+    description: str = ""
+
+
+@dataclass
+class RunSpec:
+    """One grid point: its folder name and validated config, and where its config came from."""
+
+    name: str
+    config: ExperimentConfig
+    provenance: dict[str, Any]
+
+
+@dataclass
+class RunOutcome:
+    """What became of a run: ``trained``, ``skipped`` (finished before) or ``failed`` (with the error)."""
+
+    name: str
+    status: str
+    seconds: float = 0.0
+    error: str | None = None
+
+
+def is_sweep_file(data: Mapping[str, Any]) -> bool:
+    """Sweep files have a ``base``; experiment configs do not."""
+    return "base" in data
+
+
+def expand_sweep(path: str | Path, profile: str | None = None, overrides: Iterable[str] = ()) -> list[RunSpec]:
+    """Read a sweep file and validate the config of every run of its grid (nothing is built).
+
+    :param path: the sweep file.
+    :param profile: the base config's profile (replaces the sweep's ``profile``).
+    :param overrides: ``key=value`` overrides applied to every run (after the grid's).
+    :raises ConfigError: naming the key (and the run) at fault.
+    """
+    path = Path(path)
+    sweep: SweepConfig = read_dataclass(SweepConfig, load_yaml(path))
+    for name in [sweep.name, *sweep.settings]:
+        if not SAFE_NAME.match(str(name)):
+            raise ConfigError(
+                "settings" if name != sweep.name else "name",
+                f"{name!r} must use only letters, digits and _ . + - (it names folders)",
+            )
+    if not sweep.seeds:
+        raise ConfigError("seeds", "is empty")
+    for index, rule in enumerate(sweep.exclude):
+        if not isinstance(rule, dict) or not rule or set(rule) - {"setting", "method", "seed"}:
+            raise ConfigError(f"exclude.{index}", f"must map some of setting, method, seed to a value, got {rule!r}")
+    base_path = (path.parent / sweep.base).resolve()
+    profile = profile or sweep.profile
+    base = resolve_profile(load_yaml(base_path), profile, source=f" in {base_path}")
+    base = apply_overrides(base, sweep.overrides, source=f" (overrides of sweep {path})")
+    cli = [parse_assignment(text) for text in overrides]
+    methods = sweep.methods if sweep.methods is not None else [base.get("method")]
+    method_overrides = methods if isinstance(methods, dict) else {method: {} for method in methods}
+    runs = []
+    for setting, setting_overrides in sweep.settings.items():
+        for method, extra in method_overrides.items():
+            for seed in sweep.seeds:
+                point = {"setting": setting, "method": method, "seed": seed}
+                if any(all(point[key] == value for key, value in rule.items()) for rule in sweep.exclude):
+                    continue
+                name = f"{setting}-{method}-seed{seed}"
+                data = apply_overrides(base, setting_overrides or {}, source=f" (setting {setting!r})")
+                data = apply_overrides(data, extra or {}, source=f" (method {method!r})")
+                data = apply_overrides(data, cli, source=" (--set)")
+                data = apply_overrides(data, {"method": method, "seed": seed, "setting": str(setting)})
+                try:
+                    config = config_from_dict(data)
+                except ConfigError as error:
+                    raise ConfigError(error.key, f"{error.message} (sweep {path}, run {name})") from error
+                provenance = {"config_file": str(base_path), "sweep_file": str(path.resolve()), "profile": profile}
+                runs.append(RunSpec(name, config, provenance))
+    return runs
+
+
+def run_status(out_dir: str | Path) -> str:
+    """``finished`` (metrics.json), ``partial`` (a checkpoint to resume) or ``new``."""
+    from sb3_fog.experiments.runner import is_finished
+
+    if is_finished(out_dir):
+        return "finished"
+    return "partial" if latest_checkpoint(Path(out_dir) / "checkpoints") is not None else "new"
+
+
+def run_one(config: dict[str, Any], out_dir: str, provenance: dict[str, Any], cwd: str) -> dict[str, Any]:
+    """Train one sweep run (in a worker process): skip it if finished, resume it if checkpointed.
+
+    Module-level and with plain arguments so that both executors can ship it to a worker. A failure
+    writes ``error.txt`` with the traceback into the run folder and raises a ``RuntimeError``
+    holding it (any exception type pickles back that way).
+
+    :param config: the run's config as a dict.
+    :param out_dir: the run folder (absolute).
+    :param provenance: where the config came from.
+    :param cwd: the driver's working directory, where relative paths in configs (``llm_file``) start.
+    """
+    from sb3_fog.experiments.runner import train  # imported in the worker
+
+    os.chdir(cwd)
+    start = time.perf_counter()
+    try:
+        result = train(config_from_dict(config), out_dir, resume=True, provenance=provenance)
+    except Exception as error:
+        text = traceback.format_exc()
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        (Path(out_dir) / "error.txt").write_text(text, encoding="utf-8")
+        raise RuntimeError(f"{type(error).__name__}: {error}\n{text}") from None
+    (Path(out_dir) / "error.txt").unlink(missing_ok=True)
+    return {"status": "trained" if result.trained else "skipped", "seconds": time.perf_counter() - start}
+
+
+def run_sweep(
+    runs: list[RunSpec],
+    out_dir: str | Path,
+    executor: str = "local",
+    workers: int | None = None,
+    ray_address: str | None = None,
+    log: Callable[[str], None] = print,
+) -> list[RunOutcome]:
+    """Run every unfinished run of ``runs`` into ``out_dir/<run name>/``.
+
+    :param runs: from :func:`expand_sweep`.
+    :param out_dir: the sweep folder.
+    :param executor: ``local`` or ``ray``.
+    :param workers: runs at a time (local default: the CPU count; Ray default: as many as Ray schedules).
+    :param ray_address: a Ray cluster's address; ``None`` starts a local Ray instance.
+    :param log: where progress lines go.
+    :return: one outcome per run, in the order of ``runs``.
+    """
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    out = Path(out_dir).resolve()
+    outcomes: dict[str, RunOutcome] = {}
+    pending = []
+    for run in runs:
+        if run_status(out / run.name) == "finished":
+            outcomes[run.name] = RunOutcome(run.name, "skipped")
+        else:
+            pending.append(run)
+    log(f"sweep: {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run ({executor})")
+    jobs = [
+        # Sweeps run many runs at once: their progress bars would garble the terminal.
+        (run.name, plain({**run.config.to_dict(), "progress_bar": False}), str(out / run.name), run.provenance, os.getcwd())
+        for run in pending
+    ]
+    runner = _run_local if executor == "local" else _run_ray
+    for name, outcome in runner(jobs, workers, ray_address):
+        outcomes[name] = outcome
+        done = sum(1 for item in outcomes.values() if item.status != "skipped")
+        detail = (
+            f"in {outcome.seconds:.1f} s" if outcome.status != "failed" else f"FAILED: {(outcome.error or '').splitlines()[0]}"
+        )
+        log(f"[{done}/{len(pending)}] {name} {outcome.status} {detail}")
+    return [outcomes[run.name] for run in runs]
+
+
+Job = tuple[str, dict[str, Any], str, dict[str, Any], str]
+
+
+def _outcome(name: str, get: Callable[[], dict[str, Any]]) -> RunOutcome:
+    try:
+        result = get()
+    except Exception as error:  # a failed run must not stop the others
+        return RunOutcome(name, "failed", error=str(error))
+    return RunOutcome(name, result["status"], result["seconds"])
+
+
+def _run_local(jobs: list[Job], workers: int | None, ray_address: str | None) -> Iterable[tuple[str, RunOutcome]]:
+    if not jobs:
+        return
+    # spawn: a fresh interpreter per worker (fork would copy torch's threads and locks)
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers or os.cpu_count() or 1, len(jobs)), mp_context=context) as pool:
+        futures: dict[Future, str] = {pool.submit(run_one, *job[1:]): job[0] for job in jobs}
+        for future in as_completed(futures):
+            yield futures[future], _outcome(futures[future], future.result)
+
+
+def _run_ray(jobs: list[Job], workers: int | None, ray_address: str | None) -> Iterable[tuple[str, RunOutcome]]:
+    try:
+        import ray
+    except ImportError as error:
+        raise ImportError('the ray executor needs Ray: pip install "ray[default]" (or pip install "sb3_fog[ray]")') from error
+    if not jobs:
+        return
+    started_here = not ray.is_initialized()
+    if started_here:
+        if ray_address:
+            ray.init(address=ray_address)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        threads = max(int(job[1].get("torch_threads", 1)) for job in jobs)
+        task = ray.remote(num_cpus=threads)(run_one)
+        limit = workers or len(jobs)
+        queue = list(jobs)
+        in_flight: dict[Any, str] = {}
+        while queue or in_flight:
+            while queue and len(in_flight) < limit:
+                job = queue.pop(0)
+                in_flight[task.remote(*job[1:])] = job[0]
+            [ready], _ = ray.wait(list(in_flight), num_returns=1)
+            name = in_flight.pop(ready)
+            yield name, _outcome(name, lambda ref=ready: ray.get(ref))
+    finally:
+        if started_here:
+            ray.shutdown()

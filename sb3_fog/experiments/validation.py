@@ -1,0 +1,229 @@
+"""Semantic checks of an :class:`~sb3_fog.experiments.config.ExperimentConfig`, before anything is built.
+
+The schema (unknown keys, types, missing keys) is checked when the dataclasses are read; this
+module checks what the names mean: the env id is registered and has a state layout, the score and
+method exist and their arguments match their signatures, the budget can be counted in env steps.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+from typing import Any
+
+import gymnasium as gym
+
+import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
+from sb3_fog.envs import LAYOUTS
+from sb3_fog.experiments.config import (
+    ConfigError,
+    EnvConfig,
+    ExperimentConfig,
+    ScoreConfig,
+    check_value,
+    read_dataclass,
+    unknown_key_error,
+)
+from sb3_fog.experiments.registry import (
+    HEAVY_SCORES,
+    METHODS,
+    REGION_NAMES,
+    RESERVED_ALGO_KWARGS,
+    SCORES,
+    SKILL_METHODS,
+    algorithm_parameters,
+    policy_names,
+    region_predicate,
+    score_uses,
+    signature_parameters,
+    torch_module_class,
+)
+from sb3_fog.wrappers import FoGWrapper
+
+#: Names that become folder names: letters, digits and ``_ . + -``.
+SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+#: FoGWrapper arguments the ``env`` section sets itself (or the runner does).
+_MANAGED_WRAPPER_ARGS = ("env", "skill_dim", "discrete", "score", "score_every", "skills", "phi")
+
+
+def validate_config(config: ExperimentConfig) -> None:
+    """Raise :class:`ConfigError` (naming the key) for anything that would fail once training starts."""
+    for key in ("name", "setting"):
+        if not SAFE_NAME.match(getattr(config, key)):
+            raise ConfigError(
+                key, f"must use only letters, digits and _ . + - (it names folders), got {getattr(config, key)!r}"
+            )
+    if config.method not in METHODS:
+        raise ConfigError("method", f"names an unknown method {config.method!r}; choose one of {', '.join(sorted(METHODS))}")
+    _check_env(config.env, config.method)
+    if config.score is not None:
+        validate_score(config.score, "score")
+    elif config.method == "fr_sac":
+        raise ConfigError("score", "is missing: FR-SAC is SAC rewarded with the score, it needs one")
+    if config.env.vec_scoring and config.method == "fr_sac":
+        raise ConfigError("env.vec_scoring", "cannot be used with fr_sac: its reward is the score, computed inside each env")
+    if (
+        config.score is not None
+        and config.env.vec_env == "subproc"
+        and not config.env.vec_scoring
+        and any(score_uses(config.score, name) for name in HEAVY_SCORES)
+    ):
+        raise ConfigError(
+            "env.vec_scoring",
+            "must be true with a CLIP score and vec_env 'subproc' (one model in the main process, not one per env)",
+        )
+    _check_algorithm(config)
+    _check_budget(config)
+    _check_eval(config)
+    for key in ("checkpoint_every", "torch_threads", "keep_checkpoints", "trajectories_per_epoch", "verbose"):
+        minimum = 0 if key in ("checkpoint_every", "verbose") else 1
+        if getattr(config, key) < minimum:
+            raise ConfigError(key, f"must be >= {minimum}, got {getattr(config, key)}")
+
+
+def _check_env(env: EnvConfig, method: str) -> None:
+    if env.id not in gym.registry:
+        known = sorted(env_id for env_id in gym.registry if env_id.startswith("sb3_fog/"))
+        raise ConfigError("env.id", f"names an unregistered env {env.id!r}; sb3_fog's ids: {', '.join(known)}")
+    if env.id not in LAYOUTS:
+        raise ConfigError(
+            "env.id", f"{env.id!r} has no state layout for the evaluation metrics; use one of {', '.join(sorted(LAYOUTS))}"
+        )
+    for key in ("skill_dim", "score_every", "n_envs"):
+        if getattr(env, key) < 1:
+            raise ConfigError(f"env.{key}", f"must be >= 1, got {getattr(env, key)}")
+    if env.discrete and env.skill_dim < 2:
+        raise ConfigError("env.skill_dim", "must be >= 2 with discrete skills (one-hots)")
+    if env.vec_env not in ("dummy", "subproc"):
+        raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
+    steps = env.kwargs.get("max_episode_steps")
+    if steps is not None:
+        check_value("env.kwargs.max_episode_steps", steps, int)
+        if steps < 1:
+            raise ConfigError("env.kwargs.max_episode_steps", f"must be >= 1, got {steps}")
+    if env.wrapper_kwargs and method not in SKILL_METHODS:
+        raise ConfigError("env.wrapper_kwargs", f"has no use with {method}: it trains on ScoreReward, not FoGWrapper")
+    parameters, _ = signature_parameters(FoGWrapper.__init__, skip=("self", *_MANAGED_WRAPPER_ARGS))
+    for name, value in env.wrapper_kwargs.items():
+        key = f"env.wrapper_kwargs.{name}"
+        if name in _MANAGED_WRAPPER_ARGS:
+            where = f"use 'env.{name}'" if name not in ("env", "skills", "phi") else "it is built by the runner"
+            raise ConfigError(key, f"is set by the env section: {where}")
+        if name not in parameters:
+            raise unknown_key_error(key, name, parameters, what=" (not a FoGWrapper argument)")
+        check_value(key, value, parameters[name].annotation)
+
+
+def validate_score(score: ScoreConfig, key: str) -> None:
+    """Check a score section (recursively for ``noisy``) without building the score."""
+    if score.name not in SCORES:
+        raise ConfigError(f"{key}.name", f"names an unknown score {score.name!r}; choose one of {', '.join(sorted(SCORES))}")
+    entry = SCORES[score.name]
+    parameters = entry.parameters()
+    for name, value in score.kwargs.items():
+        if name not in parameters:
+            raise unknown_key_error(
+                f"{key}.kwargs.{name}", name, parameters, what=f" (not an argument of score {score.name!r})"
+            )
+        if not (score.name == "noisy" and name == "score"):
+            check_value(f"{key}.kwargs.{name}", value, parameters[name].annotation)
+    for name, parameter in parameters.items():
+        if parameter.required and name not in score.kwargs:
+            raise ConfigError(f"{key}.kwargs.{name}", f"is missing (score {score.name!r} needs it)")
+    entry.check(score.kwargs, f"{key}.kwargs")
+    if score.name == "noisy":
+        inner = read_dataclass(ScoreConfig, score.kwargs["score"], f"{key}.kwargs.score.")
+        validate_score(inner, f"{key}.kwargs.score")
+
+
+def _check_algorithm(config: ExperimentConfig) -> None:
+    cls = METHODS[config.method]
+    if config.policy not in cls.policy_aliases:
+        raise ConfigError(
+            "policy",
+            f"names an unknown policy {config.policy!r} for {cls.__name__}; choose one of {', '.join(policy_names(cls))}",
+        )
+    parameters = algorithm_parameters(cls)
+    for name, value in config.algo_kwargs.items():
+        key = f"algo_kwargs.{name}"
+        if name in RESERVED_ALGO_KWARGS:
+            raise ConfigError(key, f"cannot be set here: {RESERVED_ALGO_KWARGS[name]}")
+        if name not in parameters:
+            raise unknown_key_error(
+                key, name, set(parameters) - set(RESERVED_ALGO_KWARGS), what=f" ({cls.__name__} takes no argument {name!r})"
+            )
+        check_value(key, value, parameters[name].annotation)
+    policy_kwargs = config.algo_kwargs.get("policy_kwargs") or {}
+    for name, value in policy_kwargs.items():
+        if name.endswith("activation_fn") and isinstance(value, str) and torch_module_class(value) is None:
+            raise ConfigError(
+                f"algo_kwargs.policy_kwargs.{name}", f"names no torch.nn module class: {value!r} (e.g. ReLU, Tanh, ELU)"
+            )
+    train_freq = config.algo_kwargs.get("train_freq", _default(cls, "train_freq"))
+    if config.env.n_envs > 1 and isinstance(train_freq, (list, tuple)) and len(train_freq) == 2 and train_freq[1] == "episode":
+        raise ConfigError(
+            "algo_kwargs.train_freq",
+            f"is counted in episodes, which SB3 refuses with {config.env.n_envs} envs: use [episode_length, step] "
+            "(each env collects one trajectory per epoch)",
+        )
+
+
+def _default(cls: type, name: str) -> Any:
+    for klass in cls.__mro__:
+        init = vars(klass).get("__init__")
+        if init is not None and name in inspect.signature(init).parameters:
+            return inspect.signature(init).parameters[name].default
+    return None
+
+
+def episode_length(config: ExperimentConfig) -> int | None:
+    """Steps per episode: ``env.kwargs.max_episode_steps`` or the registered time limit."""
+    steps = config.env.kwargs.get("max_episode_steps")
+    return int(steps) if steps is not None else gym.spec(config.env.id).max_episode_steps
+
+
+def budget_timesteps(config: ExperimentConfig) -> int:
+    """The budget in env steps: ``total_timesteps``, or ``epochs`` x trajectories per epoch x episode length."""
+    if config.total_timesteps is not None:
+        return int(config.total_timesteps)
+    length = episode_length(config)
+    assert config.epochs is not None and length is not None  # checked by validate_config
+    return int(config.epochs) * config.trajectories_per_epoch * length
+
+
+def _check_budget(config: ExperimentConfig) -> None:
+    if (config.epochs is None) == (config.total_timesteps is None):
+        both = config.epochs is not None
+        raise ConfigError(
+            "total_timesteps" if both else "epochs",
+            "and 'epochs' are both set: give one budget"
+            if both
+            else "is missing: set 'epochs' or 'total_timesteps' (the configs under configs/ set the budget in their "
+            "profiles: --profile cpu or --profile paper)",
+        )
+    key = "epochs" if config.epochs is not None else "total_timesteps"
+    if getattr(config, key) < 1:
+        raise ConfigError(key, f"must be >= 1, got {getattr(config, key)}")
+    if key == "epochs" and episode_length(config) is None:
+        raise ConfigError(
+            "epochs",
+            f"cannot be counted in steps: {config.env.id} has no time limit; "
+            "set env.kwargs.max_episode_steps or total_timesteps",
+        )
+
+
+def _check_eval(config: ExperimentConfig) -> None:
+    evaluation = config.eval
+    for key, minimum in (("every", 0), ("n_skills", 1), ("video_every", 0), ("video_skills", 1)):
+        if getattr(evaluation, key) < minimum:
+            raise ConfigError(f"eval.{key}", f"must be >= {minimum}, got {getattr(evaluation, key)}")
+    if evaluation.region is not None:
+        if evaluation.region not in REGION_NAMES:
+            raise ConfigError(
+                "eval.region", f"names an unknown region {evaluation.region!r}; choose one of {', '.join(REGION_NAMES)}"
+            )
+        try:
+            region_predicate(evaluation.region, LAYOUTS[config.env.id])
+        except ValueError as error:
+            raise ConfigError("eval.region", f"does not fit {config.env.id}: {error}") from error

@@ -1,0 +1,220 @@
+"""The experiment command line: train -> eval -> report, resuming, sweeps (local pool, Ray) and config validation."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sb3_fog import FoG
+from sb3_fog.experiments import ConfigError, RunExistsError, expand_sweep, load_config, run_sweep, train
+from sb3_fog.experiments.checkpoints import latest_checkpoint
+from sb3_fog.experiments.cli import main
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+TINY = CONFIGS / "tiny_point.yaml"  # 3 epochs of 8 x 50 steps, checkpoints every 400 steps
+ALL_CONFIGS = sorted(CONFIGS.rglob("*.yaml"))
+
+
+def test_train_eval_report_end_to_end(tmp_path, capsys):
+    run = tmp_path / "runs" / "tiny"
+    assert main(["train", str(TINY), "--out", str(run)]) == 0
+    report = json.loads((run / "metrics.json").read_text())
+    assert report["total_timesteps"] == report["budget_timesteps"] == 1200
+    assert {"state_coverage", "region_share", "safe_state_coverage", "mean_score"} <= set(report["metrics"])
+    assert report["config"]["name"] == "tiny_point" and report["seed"] == 0 and report["wall_clock_s"] > 0
+    assert report["run"]["resumed_from"] is None and report["run"]["replay_buffer_size"] == 1200
+    for name in ("model.zip", "skills.png", "config.yaml", "checkpoints/latest.json", "eval/evaluations.jsonl"):
+        assert (run / name).is_file(), name
+    assert list((run / "tb").glob("FoG_1/events.out.tfevents.*"))
+    # the config SB3 was given is not changed by it (SB3 writes into policy_kwargs)
+    assert report["config"]["algo_kwargs"]["policy_kwargs"] == {"net_arch": [32, 32]}
+
+    # eval is sb3_fog.evaluate's command line; the run's config fills in env, score, region and the
+    # evaluation seed, so it reproduces the final evaluation exactly
+    assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
+    evaluated = json.loads((run / "evaluation" / "metrics.json").read_text())
+    assert evaluated["settings"]["env"] == "sb3_fog/PointNav-v0" and evaluated["metrics"] == report["metrics"]
+
+    assert main(["report", str(tmp_path / "runs"), "--out", str(tmp_path / "report.md")]) == 0
+    text = (tmp_path / "report.md").read_text()
+    assert "| tiny_point | `sb3_fog/PointNav-v0` | fog | default | - |" in text
+    assert "Skipped 1 metrics.json" in text  # the eval's, which has no training config
+    assert (tmp_path / "report.png").stat().st_size > 1000
+
+
+class Killed(Exception):
+    pass
+
+
+class KillAfterFirstCheckpoint(BaseCallback):
+    """Simulates a kill in the middle of the epoch after the first checkpoint."""
+
+    def __init__(self, checkpoints: Path) -> None:
+        super().__init__()
+        self.checkpoints = checkpoints
+
+    def _on_step(self) -> bool:
+        if latest_checkpoint(self.checkpoints) is not None and self.num_timesteps % 400 == 150:
+            raise Killed
+        return True
+
+
+def test_killed_run_resumes_from_its_checkpoint_to_the_uninterrupted_total(tmp_path):
+    # 1,000 steps is not a whole number of 400-step epochs: SB3 finishes the epoch it began (1,200)
+    budget = ["total_timesteps=1000", "epochs=null"]
+    full = train(load_config(TINY, overrides=[*budget, "eval.every=0"]), tmp_path / "full").report
+    config = load_config(TINY, overrides=[*budget, "eval.every=250"])
+    killed = tmp_path / "killed"
+    with pytest.raises(Killed):  # evaluated at 250 and 500, checkpointed at 400, killed at 550
+        train(config, killed, callbacks=[KillAfterFirstCheckpoint(killed / "checkpoints")])
+    assert latest_checkpoint(killed / "checkpoints").timesteps == 400 and not (killed / "metrics.json").exists()
+    with pytest.raises(RunExistsError, match="--resume"):
+        train(config, killed)
+
+    resumed = train(config, killed, resume=True).report
+    assert resumed["total_timesteps"] == full["total_timesteps"] == 1200
+    assert resumed["run"]["resumed_from"] == 400
+    # the replay buffer came back with the model: it holds every transition, as the uninterrupted run's
+    assert resumed["run"]["replay_buffer_size"] == full["run"]["replay_buffer_size"] == 1200
+    # and the schedule is the same: epochs of collection then 5 gradient steps, none lost or added
+    n_updates = [FoG.load(path / "model.zip", device="cpu")._n_updates for path in (tmp_path / "full", killed)]
+    assert n_updates == [15, 15]
+    # the killed session's evaluation after the checkpoint is forgotten: one learning curve
+    lines = (killed / "eval" / "evaluations.jsonl").read_text().splitlines()
+    assert [json.loads(line)["timesteps"] for line in lines] == [250, 650, 900, 1150]
+
+
+def test_cli_resume_with_the_full_budget_after_a_smaller_one(tmp_path, capsys):
+    run = str(tmp_path / "run")
+    assert main(["train", str(TINY), "--out", run, "--set", "epochs=1", "--set", "eval.every=0"]) == 0
+    assert json.loads(Path(run, "metrics.json").read_text())["total_timesteps"] == 400
+    with pytest.raises(SystemExit) as exit_info:  # a finished run is not overwritten
+        main(["train", str(TINY), "--out", run, "--set", "eval.every=0"])
+    assert exit_info.value.code == 2 and "--resume" in capsys.readouterr().err
+
+    assert main(["train", str(TINY), "--out", run, "--set", "eval.every=0", "--resume"]) == 0
+    report = json.loads(Path(run, "metrics.json").read_text())
+    assert report["total_timesteps"] == 1200 and report["run"]["resumed_from"] == 400
+    with pytest.raises(SystemExit) as exit_info:  # resuming with another config is refused
+        main(["train", str(TINY), "--out", run, "--resume", "--set", "algo_kwargs.gradient_steps=6"])
+    assert exit_info.value.code == 2 and "config key 'algo_kwargs'" in capsys.readouterr().err
+
+
+def _tiny_sweep(tmp_path: Path) -> Path:
+    path = tmp_path / "sweep.yaml"
+    sweep = {
+        "name": "tiny",
+        "base": str(TINY),
+        "methods": ["fog", "metra"],
+        "seeds": [0, 1],
+        "overrides": {"epochs": 1, "eval.every": 0, "checkpoint_every": 0, "eval.n_skills": 4},
+    }
+    path.write_text(yaml.safe_dump(sweep))
+    return path
+
+
+RUN_NAMES = ["default-fog-seed0", "default-fog-seed1", "default-metra-seed0", "default-metra-seed1"]
+
+
+def _check_sweep_resumes(sweep: Path, out: Path, executor: str) -> None:
+    first = run_sweep(expand_sweep(sweep), out, executor=executor, workers=2, log=lambda line: None)
+    assert [outcome.status for outcome in first] == ["trained"] * 4
+    assert sorted(path.name for path in out.iterdir()) == RUN_NAMES
+    for name in RUN_NAMES:
+        report = json.loads((out / name / "metrics.json").read_text())
+        assert f"{report['config']['setting']}-{report['config']['method']}-seed{report['seed']}" == name
+    stamps = {name: (out / name / "metrics.json").stat().st_mtime_ns for name in RUN_NAMES}
+
+    shutil.rmtree(out / "default-metra-seed1")  # as if that run had been lost
+    second = run_sweep(expand_sweep(sweep), out, executor=executor, workers=2, log=lambda line: None)
+    assert {outcome.name: outcome.status for outcome in second} == {
+        "default-fog-seed0": "skipped",
+        "default-fog-seed1": "skipped",
+        "default-metra-seed0": "skipped",
+        "default-metra-seed1": "trained",
+    }
+    for name in RUN_NAMES[:3]:
+        assert (out / name / "metrics.json").stat().st_mtime_ns == stamps[name]
+    assert (out / "default-metra-seed1" / "metrics.json").is_file()
+
+
+def test_local_sweep_redoes_only_the_missing_run(tmp_path, capsys):
+    sweep = _tiny_sweep(tmp_path)
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "dry"), "--dry-run"]) == 0
+    assert capsys.readouterr().out.count("new") == 4
+    _check_sweep_resumes(sweep, tmp_path / "out", "local")
+
+
+def test_ray_sweep_redoes_only_the_missing_run(tmp_path):
+    ray = pytest.importorskip("ray")
+    # One local instance for both passes (run_sweep leaves an instance it did not start running):
+    # the second pass reuses its worker processes instead of starting Ray and torch again.
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        _check_sweep_resumes(_tiny_sweep(tmp_path), tmp_path / "out", "ray")
+    finally:
+        ray.shutdown()
+
+
+BAD_OVERRIDES = [
+    (["seeed=1"], "seeed"),
+    (["env.skil_dim=3"], "env.skil_dim"),
+    (["algo_kwargs.learning_rat=0.001"], "algo_kwargs.learning_rat"),
+    (["algo_kwargs.seed=3"], "algo_kwargs.seed"),
+    (["algo_kwargs.gradient_steps=fifty"], "algo_kwargs.gradient_steps"),
+    (["algo_kwargs.learning_rate=fast"], "algo_kwargs.learning_rate"),
+    (["algo_kwargs.policy_kwargs={net_arch: [8], activation_fn: Relu}"], "algo_kwargs.policy_kwargs.activation_fn"),
+    (["env.skill_dim=two"], "env.skill_dim"),
+    (["seed=1.5"], "seed"),
+    (["env.id=sb3_fog/Nowhere-v0"], "env.id"),
+    (["env.kwargs.max_episode_steps=0"], "env.kwargs.max_episode_steps"),
+    (["score.name=north_pole"], "score.name"),
+    (["score.kwargs.alpah=0.1"], "score.kwargs.alpah"),
+    (["score.kwargs.alpha=1.5"], "score.kwargs.alpha"),
+    (["score={name: clip, kwargs: {intentions: [only one text]}}"], "score.kwargs.intentions"),
+    (["score={name: clip, kwargs: {intentions: [[a, b]], mode: fuzzy}}"], "score.kwargs.mode"),
+    (["score={name: noisy, kwargs: {flip_probability: 0.1, score: {name: nope}}}"], "score.kwargs.score.name"),
+    (["score={name: noisy, kwargs: {score: {name: point_north}}}"], "score.kwargs.flip_probability"),
+    (["score={name: llm_file, kwargs: {path: no/such/file.py}}"], "score.kwargs.path"),
+    (["method=diayn"], "method"),
+    (["policy=CnnPolicy"], "policy"),
+    (["method=fr_sac"], "algo_kwargs.phi_net_arch"),  # FR-SAC (SAC) takes no phi
+    (["env.n_envs=2"], "algo_kwargs.train_freq"),  # the tiny config counts train_freq in episodes
+    (["total_timesteps=1000"], "total_timesteps"),  # and epochs: two budgets
+    (["epochs=null"], "epochs"),  # no budget
+    (["eval.region=up"], "eval.region"),
+    (["setting=a/b"], "setting"),
+    (["seed.value=1"], "seed.value"),
+]
+
+
+@pytest.mark.parametrize(("overrides", "key"), BAD_OVERRIDES, ids=[key for _, key in BAD_OVERRIDES])
+def test_bad_config_fails_before_training_naming_the_key(overrides, key):
+    with pytest.raises(ConfigError) as error:
+        load_config(TINY, overrides=overrides)
+    assert error.value.key == key and f"config key '{key}'" in str(error.value)
+
+
+def test_bad_config_file_fails_on_the_command_line_before_training(tmp_path, capsys):
+    data = yaml.safe_load(TINY.read_text())
+    data["algo_kwargs"]["learning_rat"] = data["algo_kwargs"].pop("learning_starts")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", str(bad), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "config key 'algo_kwargs.learning_rat' is unknown" in err and "learning_rate" in err
+    assert not (tmp_path / "run").exists()  # nothing was built or written
+    with pytest.raises(ConfigError, match="config key 'profiles.gpu'"):
+        load_config(TINY, profile="gpu")
+
+
+def test_every_config_and_sweep_validates(capsys):
+    """Every YAML under configs/, with each profile (CLIP configs validate without loading CLIP)."""
+    assert len(ALL_CONFIGS) >= 20
+    assert main(["validate", *map(str, ALL_CONFIGS)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("ok ") >= 2 * len(ALL_CONFIGS) - 1  # each file with its cpu and paper profiles (tiny: none)
