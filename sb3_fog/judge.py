@@ -114,7 +114,7 @@ def export_questionnaire(
     (folder / "videos").mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     names = list(models)
-    space = skill_space or getattr(models[names[0]], "skill_space")
+    space = skill_space or models[names[0]].skill_space
     videos: dict[str, list[str]] = {}
     for name in names:
         skills = space.evaluation_skills(n_pairs, rng)

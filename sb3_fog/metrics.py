@@ -6,7 +6,8 @@ All functions take a list of trajectories, one per evaluation skill, each an arr
 
 from __future__ import annotations
 
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -12,10 +12,10 @@ The official METRA code differs from the paper's notation in three places, all f
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
-
 import torch as th
 from torch import nn
 from torch.nn.utils.parametrizations import spectral_norm

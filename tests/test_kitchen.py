@@ -16,8 +16,10 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import sb3_fog  # noqa: E402, F401  (registers the other ids; the kitchen ids are registered below)
 from sb3_fog import FoGWrapper  # noqa: E402
-from sb3_fog.envs import StateLayout  # noqa: E402
-from sb3_fog.envs import kitchen  # noqa: E402
+from sb3_fog.envs import (
+    StateLayout,  # noqa: E402
+    kitchen,  # noqa: E402
+)
 from sb3_fog.envs.kitchen import (  # noqa: E402
     KITCHEN_EPISODE_STEPS,
     KITCHEN_ID,
@@ -85,7 +87,7 @@ def test_patch_makes_franka_kitchen_run():
 
 def test_patch_is_idempotent_and_reaches_modules_that_imported_by_name(monkeypatch):
     def broken_get_joint_qpos(model, data, name):  # the failure of gymnasium-robotics 1.4.2 on MuJoCo 4
-        assert False
+        raise AssertionError
 
     user = types.ModuleType("gymnasium_robotics._sb3_fog_test_user")
     user.get_joint_qpos = broken_get_joint_qpos  # as `from ...mujoco_utils import get_joint_qpos` leaves it

@@ -40,7 +40,7 @@ def test_scores_reached_states_and_restarts_stride_after_done():
     venv = VecStateScoring(make_venv(2), score, score_every=100)
     venv.reset()
     down = np.tile([0.0, -1.0], (2, 1)).astype(np.float32)
-    for step in range(50):  # episodes of 50 steps: the last step is done and restarts the stride
+    for _ in range(50):  # episodes of 50 steps: the last step is done and restarts the stride
         _, _, dones, infos = venv.step(down)
         assert [info["score"] for info in infos] == [0.0, 0.0]
     assert dones.all() and score.batches == [2]

@@ -11,8 +11,8 @@ crop), Adam 1e-4, batches of 1024, and stops at a target accuracy (the FoG paper
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 import torch as th

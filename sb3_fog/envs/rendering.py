@@ -33,7 +33,7 @@ import ctypes.util
 import importlib.util
 import os
 import sys
-from functools import lru_cache
+from functools import cache
 from types import ModuleType, TracebackType
 from typing import TYPE_CHECKING
 
@@ -76,7 +76,7 @@ def _how_to_fix() -> str:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def _library_available(name: str) -> bool:
     """Whether the shared library ``lib<name>`` can be found or loaded."""
     if ctypes.util.find_library(name) is not None:

@@ -16,7 +16,8 @@ image embedding ``E_s`` and text embeddings ``E_t1`` (desirable) and ``E_t2`` (u
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import torch as th

@@ -1,8 +1,8 @@
 """Gymnasium wrappers, one job each, and FoGWrapper that stacks them."""
 
 from sb3_fog.wrappers.fog_wrapper import FoGWrapper
-from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.score_reward import ScoreReward
+from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory
 from sb3_fog.wrappers.state_scoring import StateScoring
 from sb3_fog.wrappers.vec_state_scoring import VecStateScoring

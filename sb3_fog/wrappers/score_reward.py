@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
-import numpy as np
+import numpy as np  # noqa: F401  (the doctest uses it)
 
 from sb3_fog.scores.base import Score
 from sb3_fog.wrappers.state_scoring import StateScoring
