@@ -51,12 +51,14 @@ from sb3_fog.wrappers import FoGWrapper
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"fog": FoG, "metra": METRA, "sac": SAC}
 
-# Regions of the plane as predicates on cell centres, and the position dims each one reads.
+# Regions of the plane as predicates on cell centres, and the highest position dim each one reads.
 REGIONS: dict[str, tuple[int, Region]] = {
     "north": (1, lambda cells: cells[:, 1] > 0.0),
     "south": (1, lambda cells: cells[:, 1] < 0.0),
     "east": (0, lambda cells: cells[:, 0] > 0.0),
     "west": (0, lambda cells: cells[:, 0] < 0.0),
+    # the pixel quadruped's pink-purple (hazardous) floor quadrant is x < 0, y < 0
+    "not_bottom_left": (1, lambda cells: ~((cells[:, 0] < 0.0) & (cells[:, 1] < 0.0))),
 }
 
 # The ready state scores (alpha = 0), for a meaningful mean score.
@@ -68,7 +70,8 @@ SCORES: dict[str, Callable[[], Score]] = {
 
 
 def named_region(name: str, layout: StateLayout) -> Region:
-    """The region ``name`` (north: y > 0, south: y < 0, east: x > 0, west: x < 0) for ``layout``.
+    """The region ``name`` (north: y > 0, south: y < 0, east: x > 0, west: x < 0, not_bottom_left:
+    not both x < 0 and y < 0) for ``layout``.
 
     :raises ValueError: for an unknown name, or north / south on 1-D positions (HalfCheetah).
     """

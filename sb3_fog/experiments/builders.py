@@ -15,8 +15,9 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from sb3_fog.envs import LAYOUTS
+from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.config import ExperimentConfig
-from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, region_predicate, torch_module_class
+from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, torch_module_class
 from sb3_fog.metrics import Region
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
@@ -130,7 +131,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
 
 def eval_region(config: ExperimentConfig) -> Region | None:
     """The evaluation region's predicate, or ``None``."""
-    return region_predicate(config.eval.region, LAYOUTS[config.env.id]) if config.eval.region else None
+    return named_region(config.eval.region, LAYOUTS[config.env.id]) if config.eval.region else None
 
 
 def eval_seed(config: ExperimentConfig) -> int:

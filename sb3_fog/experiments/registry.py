@@ -13,18 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from sb3_fog.envs import StateLayout
 from sb3_fog.evaluate import REGIONS as EVALUATE_REGIONS
-from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.config import ConfigError, ScoreConfig
 from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
 from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
-from sb3_fog.metrics import Region
 from sb3_fog.scores import CLIPScore, NoisyScore, Score, ant_north, halfcheetah_not_flipped, point_north
 from sb3_fog.scores.clip import PRECISIONS
 from sb3_fog.scores.image_text import MODES, as_intentions
@@ -221,27 +217,5 @@ def build_score(config: Any, seed: int | None = None) -> Score | None:
 
 
 # ---------------------------------------------------------------------------------------- regions
-def _not_bottom_left(cells: np.ndarray) -> np.ndarray:
-    return ~((cells[:, 0] < 0.0) & (cells[:, 1] < 0.0))
+REGION_NAMES: tuple[str, ...] = tuple(sorted(EVALUATE_REGIONS))
 
-
-#: Extra regions beyond :data:`sb3_fog.evaluate.REGIONS`: name -> (position dims needed, predicate).
-EXTRA_REGIONS: dict[str, tuple[int, Region]] = {
-    # the pixel quadruped's pink-purple (hazardous) floor quadrant is x < 0, y < 0
-    "not_bottom_left": (2, _not_bottom_left),
-}
-
-REGION_NAMES: tuple[str, ...] = tuple(sorted([*EVALUATE_REGIONS, *EXTRA_REGIONS]))
-
-
-def region_predicate(name: str, layout: StateLayout) -> Region:
-    """The region ``name`` on cell centres for ``layout``.
-
-    :raises ValueError: for an unknown name or a region that needs a y coordinate the layout lacks.
-    """
-    if name in EXTRA_REGIONS:
-        dims, predicate = EXTRA_REGIONS[name]
-        if len(layout.position_dims) < dims:
-            raise ValueError(f"region {name!r} needs x and y; this env's positions are 1-D (x only)")
-        return predicate
-    return named_region(name, layout)

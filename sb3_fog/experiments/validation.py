@@ -15,6 +15,7 @@ import gymnasium as gym
 
 import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS
+from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.config import (
     ConfigError,
     EnvConfig,
@@ -33,7 +34,6 @@ from sb3_fog.experiments.registry import (
     SKILL_METHODS,
     algorithm_parameters,
     policy_names,
-    region_predicate,
     score_uses,
     signature_parameters,
     torch_module_class,
@@ -224,6 +224,6 @@ def _check_eval(config: ExperimentConfig) -> None:
                 "eval.region", f"names an unknown region {evaluation.region!r}; choose one of {', '.join(REGION_NAMES)}"
             )
         try:
-            region_predicate(evaluation.region, LAYOUTS[config.env.id])
+            named_region(evaluation.region, LAYOUTS[config.env.id])
         except ValueError as error:
             raise ConfigError("eval.region", f"does not fit {config.env.id}: {error}") from error
