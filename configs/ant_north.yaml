@@ -17,6 +17,7 @@ method: fog
 env:
   id: sb3_fog/Ant-v0
   skill_dim: 2
+  state_normalization: preset   # METRA's fixed per-dim statistics (sb3_fog/envs/statistics.py)
 score:
   name: ant_north
   kwargs: {alpha: 0.0}

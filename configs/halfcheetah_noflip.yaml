@@ -18,6 +18,7 @@ method: fog
 env:
   id: sb3_fog/HalfCheetah-v0
   skill_dim: 4
+  state_normalization: preset   # METRA's fixed per-dim statistics (sb3_fog/envs/statistics.py)
 score:
   name: halfcheetah_not_flipped
   kwargs: {alpha: 0.0}

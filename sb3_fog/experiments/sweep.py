@@ -135,8 +135,9 @@ def expand_sweep(path: str | Path, profile: str | None = None, overrides: Iterab
     method_overrides = methods if isinstance(methods, dict) else {method: {} for method in methods}
     runs = []
     for setting, setting_overrides in sweep.settings.items():
-        for method, extra in method_overrides.items():
-            for seed in sweep.seeds:
+        # Seeds outermost within a setting: a sweep stopped halfway leaves whole seeds of every method.
+        for seed in sweep.seeds:
+            for method, extra in method_overrides.items():
                 point = {"setting": setting, "method": method, "seed": seed}
                 if any(all(point[key] == value for key, value in rule.items()) for rule in sweep.exclude):
                     continue

@@ -16,6 +16,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_fog.buffers import SkillDictReplayBuffer, SkillDictReplayBufferSamples, SkillReplayBuffer, SkillReplayBufferSamples
+from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.fog.policies import MetraMultiInputPolicy, MetraPolicy
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
@@ -38,6 +39,17 @@ def skill_space_of(env: VecEnv) -> SkillSpace:
     if any(space != skill_spaces[0] for space in skill_spaces):
         raise ValueError(f"all envs must share one skill space, got {skill_spaces}")
     return skill_spaces[0]
+
+
+def state_normalization_of(env: VecEnv) -> StateStatistics | None:
+    """The fixed state statistics a FoGWrapper-wrapped (vectorised) env normalises with, or ``None``."""
+    try:
+        statistics = env.get_attr("state_normalization")
+    except AttributeError:
+        return None
+    if any(entry != statistics[0] for entry in statistics):
+        raise ValueError("all envs must normalise their states with the same statistics")
+    return statistics[0]
 
 
 class FoG(SAC):
@@ -171,8 +183,11 @@ class FoG(SAC):
         self.dual_slack = dual_slack
         self.terminal_on_timeout = terminal_on_timeout
         self.phi: MetraPhi
+        #: the fixed statistics the training env normalised states with (saved: evaluation reuses them)
+        self.state_normalization: StateStatistics | None = None
         if self.env is not None:
             self.skill_space = self._attach_env(self.env)
+            self.state_normalization = state_normalization_of(self.env)
         if _init_setup_model:
             self._setup_model()
 
@@ -193,6 +208,12 @@ class FoG(SAC):
         skills = self._attach_env(self.env)  # type: ignore[arg-type]
         if skills != self.skill_space:
             raise ValueError(f"the new env's skills {skills} differ from the model's {self.skill_space}")
+        statistics = state_normalization_of(self.env)  # type: ignore[arg-type]
+        if statistics != self.state_normalization:
+            raise ValueError(
+                f"the new env normalises states with {statistics}, the model was trained with {self.state_normalization}: "
+                "build it with the same FoGWrapper(state_normalization=...)"
+            )
 
     def _setup_model(self) -> None:
         if self.target_entropy == "metra":

@@ -1,0 +1,124 @@
+"""Fixed per-dimension state statistics, as METRA normalises its state observations.
+
+METRA feeds the policy, the critics and phi ``(s - mean) / std`` with statistics fixed before
+training (its "preset" normaliser), taken from random-action rollouts. :data:`STATE_STATISTICS`
+holds ours for the state envs, computed with :func:`compute_state_statistics` (10,000 random
+rollouts of 50 steps each, no early termination, seed 0)::
+
+    python -m sb3_fog.envs.statistics sb3_fog/HalfCheetah-v0 sb3_fog/Ant-v0
+
+Scores and metrics never see these: they read the raw state in ``info["state"]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StateStatistics:
+    """The mean and standard deviation of each state dimension.
+
+    :param mean: per-dimension mean.
+    :param std: per-dimension standard deviation (all > 0).
+    """
+
+    mean: tuple[float, ...]
+    std: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.mean) != len(self.std):
+            raise ValueError(f"mean has {len(self.mean)} dims but std has {len(self.std)}")
+        if not all(np.isfinite(self.mean)) or not all(np.isfinite(self.std)) or min(self.std, default=1.0) <= 0:
+            raise ValueError("state statistics must be finite with std > 0")
+
+    @property
+    def dim(self) -> int:
+        return len(self.mean)
+
+
+#: Per-env statistics (see the module docstring for how they were computed).
+STATE_STATISTICS: dict[str, StateStatistics] = {
+    "sb3_fog/HalfCheetah-v0": StateStatistics(
+        mean=(-0.0670323, -0.0865764, 0.0922945, 0.00936196, 0.0283266, -0.00816951, 0.0127992, -0.0562473, -0.0483318, -0.0668259, -0.0509105, 0.0470014, 0.0239111, -0.0492569, 0.0302808, 0.00883365, 0.0106658, -0.00894778),
+        std=(0.405932, 0.0763527, 0.247846, 0.25057, 0.270252, 0.262347, 0.321702, 0.291813, 0.277742, 0.735417, 0.775692, 1.58038, 5.51831, 6.67654, 6.83573, 6.27113, 6.43063, 5.9447),
+    ),
+    "sb3_fog/Ant-v0": StateStatistics(
+        mean=(-0.000746441, 0.00561537, 0.712546, 0.83879, 0.000168091, -0.00245925, 0.00193577, 0.00021574, 0.857371, 0.000149219, -0.858708, -0.000539069, -0.857354, 0.00102852, 0.857768, 0.000979543, 0.00100167, -0.0214121, -0.000881251, -0.00502848, 2.85093e-05, -0.000903797, 0.272675, 0.000464674, -0.271933, -0.000940137, -0.2714, 0.000396003, 0.272258),
+        std=(0.63942, 0.634101, 0.172382, 0.293053, 0.205694, 0.206823, 0.354513, 0.402419, 0.310931, 0.402709, 0.310716, 0.40255, 0.310548, 0.402445, 0.310619, 0.820851, 0.821008, 0.98089, 1.74253, 1.74849, 1.85933, 4.50808, 4.37603, 4.50468, 4.37162, 4.50743, 4.36931, 4.51608, 4.36707),
+    ),
+}
+#: Same body and state layout as HalfCheetah-v0 (only the floor and the camera differ).
+STATE_STATISTICS["sb3_fog/HalfCheetahFrames-v0"] = STATE_STATISTICS["sb3_fog/HalfCheetah-v0"]
+
+
+def preset_statistics(env_id: str | None) -> StateStatistics:
+    """The :data:`STATE_STATISTICS` entry of ``env_id``, or a ``KeyError`` naming the known ids."""
+    if env_id not in STATE_STATISTICS:
+        raise KeyError(
+            f"no preset state statistics for env id {env_id!r} (known: {sorted(STATE_STATISTICS)}); pass "
+            "StateStatistics(mean, std) yourself, e.g. from compute_state_statistics(env_id)"
+        )
+    return STATE_STATISTICS[env_id]
+
+
+def compute_state_statistics(
+    env_id: str, n_rollouts: int = 10_000, rollout_length: int = 50, seed: int = 0, min_std: float = 1e-6
+) -> StateStatistics:
+    """Mean and std of the states of ``n_rollouts`` uniform-random rollouts of ``rollout_length`` steps.
+
+    Rollouts restart at the end of an episode only when ``rollout_length`` is reached (an env that
+    terminates earlier ends its rollout there). Reset states are included.
+
+    :param env_id: a registered Gymnasium id with a flat Box observation.
+    :param n_rollouts: the number of rollouts.
+    :param rollout_length: steps per rollout.
+    :param seed: seeds the env resets and the action sampling.
+    :param min_std: floor for dimensions that never move (a constant dimension would divide by 0).
+    """
+    env = gym.make(env_id)
+    env.action_space.seed(seed)
+    total = np.zeros(env.observation_space.shape, dtype=np.float64)
+    total_sq = np.zeros_like(total)
+    count = 0
+    for rollout in range(n_rollouts):
+        state, _ = env.reset(seed=seed * n_rollouts + rollout)
+        for step in range(rollout_length + 1):
+            state = np.asarray(state, dtype=np.float64)
+            total += state
+            total_sq += state**2
+            count += 1
+            if step == rollout_length:
+                break
+            state, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                break
+    env.close()
+    mean = total / count
+    std = np.sqrt(np.maximum(total_sq / count - mean**2, 0.0))
+    return StateStatistics(tuple(float(v) for v in mean), tuple(float(max(v, min_std)) for v in std))
+
+
+def _main() -> None:
+    parser = argparse.ArgumentParser(description="Print state statistics of random rollouts (for STATE_STATISTICS).")
+    parser.add_argument("env_ids", nargs="+")
+    parser.add_argument("--rollouts", type=int, default=10_000)
+    parser.add_argument("--length", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    import sb3_fog.envs  # noqa: F401  (registers the ids)
+
+    for env_id in args.env_ids:
+        stats = compute_state_statistics(env_id, args.rollouts, args.length, args.seed)
+        print(f'"{env_id}": StateStatistics(')
+        print(f"    mean=({', '.join(f'{v:.6g}' for v in stats.mean)}),")
+        print(f"    std=({', '.join(f'{v:.6g}' for v in stats.std)}),")
+        print("),")
+
+
+if __name__ == "__main__":
+    _main()

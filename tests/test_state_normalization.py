@@ -1,0 +1,79 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from conftest import tiny_fog
+
+from sb3_fog import FoG, FoGWrapper
+from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics, compute_state_statistics, preset_statistics
+from sb3_fog.evaluate import load_model
+from sb3_fog.scores import StateScore
+from sb3_fog.skills import ContinuousSkills
+from sb3_fog.wrappers import SkillObservation, StateNormalization
+
+HALF = StateStatistics(mean=(1.0, -1.0), std=(2.0, 0.5))
+
+
+def test_normalises_the_state_keeps_the_skill_and_the_raw_state():
+    env = StateNormalization(SkillObservation(gym.make("sb3_fog/PointNav-v0"), ContinuousSkills(2)), HALF)
+    obs, info = env.reset(seed=0)
+    for _ in range(3):
+        obs, _, _, _, info = env.step(env.action_space.sample())
+        np.testing.assert_allclose(obs[:2], (info["state"] - np.array([1.0, -1.0])) / np.array([2.0, 0.5]), rtol=1e-6)
+        np.testing.assert_array_equal(obs[2:], info["skill"])
+    assert env.observation_space.contains(obs)
+
+
+def test_observation_bounds_follow_the_normalisation():
+    inner = SkillObservation(gym.make("sb3_fog/PointNav-v0"), ContinuousSkills(2))
+    env = StateNormalization(inner, HALF)
+    np.testing.assert_allclose(env.observation_space.high[:2], (inner.observation_space.high[:2] - [1.0, -1.0]) / [2.0, 0.5])
+    np.testing.assert_array_equal(env.observation_space.high[2:], inner.observation_space.high[2:])
+
+
+def test_bad_statistics_and_envs_are_refused():
+    inner = SkillObservation(gym.make("sb3_fog/PointNav-v0"), ContinuousSkills(2))
+    with pytest.raises(ValueError, match="3 dims but the states have 2"):
+        StateNormalization(inner, StateStatistics((0.0,) * 3, (1.0,) * 3))
+    with pytest.raises(ValueError, match="std > 0"):
+        StateStatistics((0.0,), (0.0,))
+    with pytest.raises(ValueError, match="mean has 1 dims but std has 2"):
+        StateStatistics((0.0,), (1.0, 1.0))
+
+
+def test_scores_see_the_raw_state():
+    seen = []
+
+    def record(state):
+        seen.append(np.array(state, copy=True))
+        return 1.0
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=StateScore(record), state_normalization=HALF)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    np.testing.assert_array_equal(np.ravel(seen[-1]), info["state"])
+    assert env.state_normalization == HALF
+
+
+def test_preset_statistics_match_fresh_random_rollouts():
+    # A small rerun of the computation behind the stored preset: the x position (random rollouts
+    # barely move) and a joint velocity (large) land close to the stored values.
+    fresh = compute_state_statistics("sb3_fog/HalfCheetah-v0", n_rollouts=40, rollout_length=50, seed=3)
+    stored = preset_statistics("sb3_fog/HalfCheetah-v0")
+    assert fresh.dim == stored.dim == 18
+    np.testing.assert_allclose(fresh.std, stored.std, rtol=0.35)
+    assert {"sb3_fog/HalfCheetah-v0", "sb3_fog/Ant-v0"} <= set(STATE_STATISTICS)
+    with pytest.raises(KeyError, match="no preset state statistics"):
+        FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization="preset")
+    with pytest.raises(ValueError, match="'preset', a StateStatistics or None"):
+        FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization="running")
+
+
+def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=HALF, phi_net_arch=(8,))
+    model = tiny_fog(env).learn(100)
+    assert model.state_normalization == HALF
+    model.save(tmp_path / "model.zip")
+    loaded = load_model(tmp_path / "model.zip")
+    assert isinstance(loaded, FoG) and loaded.state_normalization == HALF
+    with pytest.raises(ValueError, match="normalises states with None"):
+        loaded.set_env(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(8,)))
