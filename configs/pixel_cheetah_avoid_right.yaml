@@ -6,8 +6,11 @@
 #
 # Profiles (pick one: the base has no budget):
 #   paper  2,000 epochs x 8 x 200 steps = 3.2M env steps on a GPU.
-#   cpu    A SMOKE TEST OF THE PIPELINE, NOT A RESULT: 2 epochs, CLIP bf16 on the CPU; about 10 minutes
-#          on our 2 cores (estimate, see pixel_cheetah_noflip.yaml).
+#   cpu    A SMOKE TEST OF THE PIPELINE, NOT A RESULT: 2 epochs with the documented stand-in for CLIP
+#          (no CLIP weights can be had offline): `pixel_cheetah_left_floor`, which reads only the frame
+#          (the floor colour in its bottom rows: green-blue -> 1, yellow-orange -> 0; it agrees with the
+#          true x < 0 on 94.5% of frames, turning at x ~ 4.5, benchmarks/RESULTS.md). Pixel learning
+#          needs a GPU: one CPU epoch of METRA's CNNs takes ~38 minutes here.
 name: pixel_cheetah_avoid_right
 description: FoG on pixel Cheetah, CLIP intention "avoid the right area" (paper section 4.2)
 method: fog
@@ -50,8 +53,7 @@ profiles:
     epochs: 2000
   cpu:
     epochs: 2
-    score.kwargs.device: cpu
-    score.kwargs.precision: bf16
+    score: {name: pixel_cheetah_left_floor, kwargs: {alpha: 0.0}}
     algo_kwargs.device: cpu
     algo_kwargs.learning_starts: 1600
     algo_kwargs.gradient_steps: 4
@@ -61,6 +63,5 @@ profiles:
     algo_kwargs.phi_net_arch: [256, 256]
     eval.every: 0
     eval.n_skills: 8
-    eval.with_score: false
     checkpoint_every: 1600
     torch_threads: 2

@@ -25,6 +25,7 @@ SAC models trained on a :class:`sb3_fog.FoGWrapper`. ``--algo`` is read from the
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 import zipfile
@@ -38,18 +39,28 @@ import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.dodont import DoDont
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
+from sb3_fog.fr_sac import FRSAC
+from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import plot_skill_trajectories
 from sb3_fog.scores import Score, ant_north, halfcheetah_not_flipped, point_north
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
-from sb3_fog.wrappers import FoGWrapper
+from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
 
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"fog": FoG, "metra": METRA, "sac": SAC}
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
+    "fog": FoG,
+    "metra": METRA,
+    "lsd": LSD,
+    "dodont": DoDont,
+    "fr_sac": FRSAC,
+    "sac": SAC,
+}
 
 # Regions of the plane as predicates on cell centres, and the highest position dim each one reads.
 REGIONS: dict[str, tuple[int, Region]] = {
@@ -84,13 +95,21 @@ def named_region(name: str, layout: StateLayout) -> Region:
 
 
 def detect_algorithm(path: Path) -> str:
-    """``"fog"`` if the saved file holds phi (FoG and METRA evaluate alike), else ``"sac"``."""
+    """The algorithm of a saved file: ``"lsd"`` (a spectrally normalised phi), ``"dodont"`` (an
+    instruction coefficient), ``"fog"`` (any other phi: FoG, METRA and METRA+ evaluate alike), else
+    ``"sac"`` (FR-SAC files load as SAC too; pass ``--algo fr_sac`` for its skill-free observation)."""
     try:
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
+            if "phi.pth" not in names:
+                return "sac"
+            phi_state = th.load(io.BytesIO(archive.read("phi.pth")), map_location="cpu", weights_only=True)
+            data = json.loads(archive.read("data")) if "data" in names else {}
     except zipfile.BadZipFile as error:
         raise ValueError(f"{path} is not a saved SB3 model (not a zip file)") from error
-    return "fog" if "phi.pth" in names else "sac"
+    if any("parametrizations" in key for key in phi_state.get("network", phi_state)):
+        return "lsd"
+    return "dodont" if "instruction_coefficient" in data else "fog"
 
 
 def _model_path(path: str | Path) -> Path:
@@ -173,12 +192,19 @@ def evaluate_saved_model(
         raise ValueError(f"unknown score {score!r}; choose one of {sorted(SCORES)}")
     spec = registered_spec(env_id)
     model = load_model(model_path, algo)
-    skill_space = resolve_skill_space(model, skill_dim, discrete)
+    skill_free = isinstance(model, FRSAC)  # one policy, no skill: roll it out under a 1-D dummy skill
+    skill_space = make_skill_space(1) if skill_free else resolve_skill_space(model, skill_dim, discrete)
 
     make_kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     base = gym.make(spec, **make_kwargs)
-    env = FoGWrapper(base, skills=skill_space, score=SCORES[score]() if score else None, train_phi=False, phi_net_arch=(8,))
+    # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
+    env = FoGWrapper(
+        base, skills=skill_space, score=SCORES[score]() if score else None,
+        state_normalization=getattr(model, "state_normalization", None), train_phi=False, phi_net_arch=(8,),
+    )
     env.set_intrinsic_reward(False)  # rollouts ignore rewards
+    if skill_free:
+        env = SkillFreeObservation(env, base.observation_space)
     if model.observation_space.shape != env.observation_space.shape:
         raise ValueError(
             f"the model sees observations of shape {model.observation_space.shape}, but {env_id} with "

@@ -92,3 +92,55 @@ def test_demonstrations_are_recorded_from_a_policy():
     env = FoGWrapper(MovingSquare(episode_length=5), skill_dim=2)
     videos = record_demonstrations(None, env, np.array([[1.0, 0.0], [0.0, 1.0]]))
     assert len(videos) == 2 and videos[0].shape == (6, 64, 64, 3)
+
+
+def test_state_policy_with_a_frame_classifier_through_a_config(tmp_path):
+    # DoDont's own setting: the instruction network reads camera frames, the policy reads states.
+    from sb3_fog.dodont import InstructionNetwork, load_instruction_network, save_instruction_network
+    from sb3_fog.experiments.cli import main
+    from sb3_fog.experiments.config import load_config
+    from sb3_fog.experiments.runner import train
+
+    network = InstructionNetwork((64, 64), hidden=8)
+    path = save_instruction_network(network, tmp_path / "instruction.pt", source="untrained, for the test")
+    loaded, info = load_instruction_network(path)
+    assert info["metadata"] == {"source": "untrained, for the test"} and info["hidden"] == 8
+    pairs = np.random.default_rng(0).integers(0, 255, (3, 64, 64, 6), dtype=np.uint8)
+    np.testing.assert_allclose(InstructionScore(loaded)(pairs), InstructionScore(network)(pairs), rtol=1e-6)
+
+    config = load_config("configs/tiny_point.yaml", overrides=[
+        "method=dodont", "env.id=sb3_fog/HalfCheetahFrames-v0", "env.skill_dim=4", "env.score_key=frames",
+        "env.state_normalization=preset", "env.kwargs={max_episode_steps: 50}", "eval.region=null", "eval.n_skills=2",
+        f"score={{name: dodont_instruction, kwargs: {{path: {path}}}}}", "epochs=2", "algo_kwargs.learning_starts=100",
+        "algo_kwargs.instruction_coefficient=2.0",
+    ])
+    result = train(config, tmp_path / "run")
+    # the evaluation scored the frames with the network: its outputs, not the default 1
+    assert 0.0 < result.report["metrics"]["mean_score"] < 1.0
+    model = DoDont.load(tmp_path / "run" / "model.zip", device="cpu")
+    assert model.instruction_coefficient == 2.0
+    assert model.observation_space.shape == (22,)  # 18 state dims + 4 skill dims: a state policy
+    assert model.state_normalization is not None
+    assert main(["eval", str(tmp_path / "run" / "model.zip"), "--video-skills", "0"]) == 0
+
+
+def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, capsys):
+    from sb3_fog.dodont import load_instruction_network
+    from sb3_fog.dodont.__main__ import load_episodes, main
+
+    for name, seed in (("do", 0), ("dont", 1)):
+        main(["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--frames-key", "frames",
+              "--episodes", "2", "--seed", str(seed), "--out", str(tmp_path / f"{name}.npz")])
+    episodes = load_episodes(tmp_path / "do.npz")
+    assert len(episodes) == 2 and episodes[0].shape == (201, 64, 64, 3) and episodes[0].dtype == np.uint8
+    arguments = ["train", "--do", str(tmp_path / "do.npz"), "--dont", str(tmp_path / "dont.npz"), "--max-steps", "2",
+                 "--batch-size", "8", "--out", str(tmp_path / "net.pt")]
+    main(arguments)
+    _, info = load_instruction_network(tmp_path / "net.pt")
+    assert info["report"]["steps"] == 2 and info["metadata"]["do"].endswith("do.npz")
+    # DoDont+: random-action videos stay near x = 0, on the green floor, so the stand-in score calls
+    # every pair "do" and nothing is left to learn from: a clear stop, not a crash in training
+    with pytest.raises(SystemExit, match=r"left 800 'do' and 0 'don't' pairs \(moved 400 to 'do'"):
+        main([*arguments, "--relabel-score", "pixel_cheetah_left_floor"])
+    with pytest.raises(SystemExit):
+        main(["record", "--env", "sb3_fog/HalfCheetahFrames-v0", "--out", str(tmp_path / "x.npz")])

@@ -12,6 +12,7 @@ from sb3_fog import FoG
 from sb3_fog.experiments import ConfigError, RunExistsError, expand_sweep, load_config, run_sweep, train
 from sb3_fog.experiments.checkpoints import latest_checkpoint
 from sb3_fog.experiments.cli import main
+from sb3_fog.experiments.registry import METHODS
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 TINY = CONFIGS / "tiny_point.yaml"  # 3 epochs of 8 x 50 steps, checkpoints every 400 steps
@@ -186,6 +187,8 @@ BAD_OVERRIDES = [
     (["total_timesteps=1000"], "total_timesteps"),  # and epochs: two budgets
     (["epochs=null"], "epochs"),  # no budget
     (["eval.region=up"], "eval.region"),
+    (["env.state_normalization=running"], "env.state_normalization"),
+    (["env.state_normalization=preset"], "env.state_normalization"),  # no preset statistics for the point env
     (["setting=a/b"], "setting"),
     (["seed.value=1"], "seed.value"),
 ]
@@ -218,3 +221,33 @@ def test_every_config_and_sweep_validates(capsys):
     assert main(["validate", *map(str, ALL_CONFIGS)]) == 0
     out = capsys.readouterr().out
     assert out.count("ok ") >= 2 * len(ALL_CONFIGS) - 1  # each file with its cpu and paper profiles (tiny: none)
+
+
+TINY_SAC_KWARGS = "algo_kwargs={learning_starts: 200, batch_size: 32, gradient_steps: 5, buffer_size: 5000, " \
+                  "policy_kwargs: {net_arch: [32, 32]}, device: cpu}"
+
+
+@pytest.mark.parametrize(("method", "overrides"), [
+    ("metra", ["score=null"]),
+    ("metra_plus", []),  # the point env's hand-written "north" reward as METRA+'s positive reward
+    ("lsd", ["score=null"]),
+    ("fr_sac", [TINY_SAC_KWARGS]),
+])
+def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, overrides, tmp_path):
+    run = tmp_path / method
+    arguments = ["train", str(TINY), "--out", str(run), "--set", f"method={method}", "--set", "epochs=2"]
+    for override in overrides:
+        arguments += ["--set", override]
+    assert main(arguments) == 0
+    report = json.loads((run / "metrics.json").read_text())
+    assert report["config"]["method"] == method and report["total_timesteps"] == 800
+    model = METHODS[method].load(run / "model.zip", device="cpu")
+    assert type(model) is METHODS[method]
+    assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
+
+
+def test_methods_that_need_a_score_say_so():
+    for method in ("metra_plus", "fr_sac", "dodont"):
+        with pytest.raises(ConfigError, match="is missing") as error:
+            load_config(TINY, overrides=[f"method={method}", "score=null"])
+        assert error.value.key == "score"

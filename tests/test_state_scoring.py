@@ -62,3 +62,20 @@ def test_bad_arguments():
         StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(), score_every=0)
     with pytest.raises(TypeError, match="StateScore"):
         StateScoring(gym.make("sb3_fog/PointNav-v0"), lambda s: 1.0)  # type: ignore[arg-type]
+
+
+def test_score_key_scores_an_info_entry_instead_of_the_observation():
+    from sb3_fog.envs.pixel import StateWithFrames
+    from sb3_fog.envs.pixel.state_with_frames import make_halfcheetah_with_frames
+    from sb3_fog.scores import pixel_cheetah_left_floor
+
+    env = StateScoring(make_halfcheetah_with_frames(), pixel_cheetah_left_floor(alpha=0.3), score_key="frames")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (18,) and isinstance(env.env, StateWithFrames)
+    env.unwrapped.set_state(np.r_[30.0, env.unwrapped.data.qpos[1:]], env.unwrapped.data.qvel)  # onto the orange floor
+    _, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert info["frames"].shape == (64, 64, 6) and info["score"] == pytest.approx(0.3)
+    missing = StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(), score_key="frames")
+    missing.reset(seed=0)
+    with pytest.raises(KeyError, match="scores info\\['frames'\\]"):
+        missing.step(np.zeros(2, dtype=np.float32))

@@ -55,3 +55,10 @@ def test_needs_fog_wrapped_envs():
         venv.step(np.zeros((1, 2), dtype=np.float32))
     with pytest.raises(ValueError, match="score_every"):
         VecStateScoring(make_venv(1), BatchCounter(), score_every=0)
+
+
+def test_score_key_names_the_scored_info_entry():
+    venv = VecStateScoring(make_venv(1), BatchCounter(), score_key="frames")
+    venv.reset()
+    with pytest.raises(KeyError, match="info\\['frames'\\].*puts 'frames' in info"):
+        venv.step(np.zeros((1, 2), dtype=np.float32))

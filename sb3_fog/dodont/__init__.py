@@ -6,8 +6,11 @@ from sb3_fog.dodont.instruction import (
     InstructionScore,
     TrainingReport,
     frame_pairs,
+    load_instruction_network,
+    make_instruction_score,
     pair_accuracy,
     random_shift,
+    save_instruction_network,
     train_instruction_network,
 )
 
@@ -18,9 +21,12 @@ __all__ = [
     "Relabelled",
     "TrainingReport",
     "frame_pairs",
+    "load_instruction_network",
+    "make_instruction_score",
     "pair_accuracy",
     "random_shift",
     "record_demonstrations",
     "relabel_demonstrations",
+    "save_instruction_network",
     "train_instruction_network",
 ]

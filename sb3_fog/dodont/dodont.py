@@ -40,18 +40,26 @@ class DoDont(FoG):
 
 
 def record_demonstrations(
-    policy: Predictor | None, env: gym.Env, skills: np.ndarray, seed: int = 0, deterministic: bool = True
+    policy: Predictor | None,
+    env: gym.Env,
+    skills: np.ndarray,
+    seed: int = 0,
+    deterministic: bool = True,
+    frames_key: str = "state",
 ) -> list[np.ndarray]:
     """Roll out ``policy`` (e.g. a trained FoG model; ``None``: random actions) once per skill on a
-    FoGWrapper-wrapped pixel env and return each episode's RGB frames ``(T + 1, H, W, 3)``.
+    FoGWrapper-wrapped env and return each episode's RGB frames ``(T + 1, H, W, 3)``.
 
     DoDont uses 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
     show it.
+
+    :param frames_key: the info entry holding the frames: ``"state"`` for pixel envs (their
+        observation), ``"frames"`` for :class:`sb3_fog.envs.pixel.StateWithFrames` (state policies).
     """
-    trajectories = rollout_skills(policy, env, skills, deterministic=deterministic, seed=seed, state_key="state")
+    trajectories = rollout_skills(policy, env, skills, deterministic=deterministic, seed=seed, state_key=frames_key)
     frames = [t.states for t in trajectories]
     if frames[0].ndim != 4:
-        raise ValueError("record_demonstrations needs a pixel env: info['state'] must hold frames (H, W, 3k)")
+        raise ValueError(f"record_demonstrations needs frames: info[{frames_key!r}] must hold frames (H, W, 3k)")
     return [episode[..., -3:] for episode in frames]
 
 

@@ -11,8 +11,11 @@ crop), Adam 1e-4, batches of 1024, and stops at a target accuracy (the FoG paper
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -56,6 +59,8 @@ class InstructionNetwork(nn.Module):
 
     def __init__(self, frame_shape: tuple[int, int] = (64, 64), hidden: int = 1024) -> None:
         super().__init__()
+        self.frame_shape = tuple(frame_shape)
+        self.hidden = hidden
         self.encoder = MetraCNN(in_channels=6)
         features = self.encoder.output_dim((6, *frame_shape))
         self.head = nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
@@ -141,6 +146,41 @@ def train_instruction_network(
     return network, report
 
 
+def save_instruction_network(
+    network: InstructionNetwork, path: str | Path, report: TrainingReport | None = None, **metadata: Any
+) -> Path:
+    """Save a trained network (weights, shape and what it was trained on) to one ``.pt`` file.
+
+    :param network: the trained network.
+    :param path: the file to write.
+    :param report: the training report (accuracy, steps) to keep beside the weights.
+    :param metadata: anything JSON-serialisable worth keeping (demonstration sources, relabelling).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    info = {
+        "frame_shape": list(network.frame_shape),
+        "hidden": network.hidden,
+        "report": None if report is None else {k: v for k, v in asdict(report).items() if k != "losses"},
+        "metadata": metadata,
+    }
+    json.dumps(info)  # fail here, not at load time, on metadata that JSON cannot hold
+    th.save({"state_dict": network.state_dict(), "info": info}, path)
+    return path
+
+
+def load_instruction_network(path: str | Path, device: str = "cpu") -> tuple[InstructionNetwork, dict[str, Any]]:
+    """Load what :func:`save_instruction_network` wrote: the frozen network and its info."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no instruction network file at {path} (python -m sb3_fog.dodont train writes one)")
+    saved = th.load(path, map_location=device, weights_only=True)
+    info = saved["info"]
+    network = InstructionNetwork(tuple(info["frame_shape"]), hidden=int(info["hidden"]))  # type: ignore[arg-type]
+    network.load_state_dict(saved["state_dict"])
+    return network.to(device).eval(), info
+
+
 class InstructionScore(Score):
     """The frozen instruction network as a score of stacked frames ``(B, H, W, 3k)``, k >= 2.
 
@@ -167,3 +207,9 @@ class InstructionScore(Score):
                 self.network(th.as_tensor(pairs[i : i + self.batch_size], device=device)).cpu().numpy()
                 for i in range(0, len(pairs), self.batch_size)
             ])
+
+
+def make_instruction_score(path: str, batch_size: int = 256, device: str = "cpu") -> InstructionScore:
+    """The score of a saved instruction network (the configs' ``dodont_instruction`` score)."""
+    network, _ = load_instruction_network(path, device=device)
+    return InstructionScore(network, batch_size=batch_size)

@@ -8,8 +8,6 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
-from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
@@ -21,7 +19,7 @@ from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, to
 from sb3_fog.metrics import Region
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
-from sb3_fog.wrappers import FoGWrapper
+from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
 from sb3_fog.wrappers.score_reward import ScoreReward
 from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
@@ -42,28 +40,6 @@ __all__ = [
 _UNUSED_PHI = {"train_phi": False, "phi_net_arch": (8,)}
 
 
-class SkillFreeObservation(gym.ObservationWrapper):
-    """Drops the skill from :class:`sb3_fog.FoGWrapper`'s observation: evaluates a skill-free policy (FR-SAC).
-
-    The wrapped FoGWrapper still fixes a skill per rollout and records the states the metrics read, so
-    FR-SAC is measured by the same code as the skill methods; its policy ignores the skill.
-    Pixel observations go back to the env's channels-last frames.
-
-    :param env: a FoGWrapper-wrapped env.
-    :param observation_space: the skill-free space (the base env's).
-    """
-
-    def __init__(self, env: gym.Env, observation_space: spaces.Space) -> None:
-        super().__init__(env)
-        self.observation_space = observation_space
-        self._skill_dim = env.get_wrapper_attr("skill_space").dim
-
-    def observation(self, observation: Any) -> Any:
-        if isinstance(observation, dict):
-            return np.transpose(observation["pixels"], (1, 2, 0))  # (C, H, W) -> (H, W, C)
-        return observation[: -self._skill_dim]
-
-
 def _make_base(config: ExperimentConfig) -> gym.Env:
     return gym.make(config.env.id, **config.env.kwargs)
 
@@ -78,6 +54,8 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             discrete=env.discrete,
             score=score,
             score_every=env.score_every,
+            score_key=env.score_key,
+            state_normalization=env.state_normalization,
             **{**_UNUSED_PHI, **env.wrapper_kwargs},
         )
 
@@ -106,7 +84,7 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
     vec_env_cls = SubprocVecEnv if env.vec_env == "subproc" else DummyVecEnv
     venv = make_vec_env(factory, n_envs=env.n_envs, seed=seed, vec_env_cls=vec_env_cls)
     if env.vec_scoring and score is not None:
-        venv = VecStateScoring(venv, score, score_every=env.score_every)
+        venv = VecStateScoring(venv, score, score_every=env.score_every, score_key=env.score_key or "state")
     return venv
 
 
@@ -123,7 +101,11 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     else:
         skills = make_skill_space(1)
     base = _make_base(config)
-    wrapped: gym.Env = FoGWrapper(base, skills=skills, score=scoring, score_every=env.score_every, **_UNUSED_PHI)
+    normalization = env.state_normalization if config.method in SKILL_METHODS else None
+    wrapped: gym.Env = FoGWrapper(
+        base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
+        state_normalization=normalization, **_UNUSED_PHI,
+    )
     if config.method not in SKILL_METHODS:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)
     return wrapped

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
+from sb3_fog.evaluate import REGIONS, SCORES
 from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
@@ -34,9 +34,6 @@ from sb3_fog.experiments.validation import budget_timesteps
 
 EXIT_USAGE = 2
 EXIT_FAILED_RUNS = 1
-#: Methods whose saved models sb3_fog.evaluate cannot load: LSD's phi is spectrally normalised (other
-#: weights than FoG's), FR-SAC's policy takes no skill.
-UNEVALUATED_METHODS = ("lsd", "fr_sac")
 
 
 def _add_config_options(parser: argparse.ArgumentParser) -> None:
@@ -127,20 +124,13 @@ def _eval(argv: list[str]) -> int:
     if model and "--help" not in given and run_config is not None and run_config.is_file():
         # A model in a run folder: fill in what its config knows and the user left out.
         config = config_from_dict(yaml.safe_load(run_config.read_text(encoding="utf-8")), validate=False)
-        if config.method in UNEVALUATED_METHODS:
-            print(
-                f"sb3-fog eval: error: {model} is a {config.method} model, which sb3_fog.evaluate cannot load yet "
-                f"(it knows {', '.join(sorted(ALGORITHMS))}); the run's metrics.json and skills.png hold its final evaluation",
-                file=sys.stderr,
-            )
-            return EXIT_USAGE
         extra = {"--env": config.env.id, "--out": str(Path(model).parent / "evaluation")}
         if config.score is not None and config.score.name in SCORES:
             extra["--score"] = config.score.name
         if config.eval.region in REGIONS:
             extra["--region"] = str(config.eval.region)
-        if config.method in ("fog", "metra"):
-            extra["--algo"] = config.method
+        # METRA+ is FoG with another score; every other method is its own class
+        extra["--algo"] = "fog" if config.method == "metra_plus" else config.method
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
         extra["--n-skills"] = str(config.eval.n_skills)
         extra["--seed"] = str(eval_seed(config))

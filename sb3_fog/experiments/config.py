@@ -149,6 +149,11 @@ class EnvConfig:
     :param skill_dim: D, the number of skill dimensions (FR-SAC: ignored).
     :param discrete: one-hot skills instead of unit-sphere ones.
     :param score_every: N: score every N-th state and hold it for the N-1 after (paper: N = 2).
+    :param score_key: score ``info[score_key]`` instead of the observation (e.g. ``frames`` on
+        ``sb3_fog/HalfCheetahFrames-v0``: DoDont's frame classifier with a state policy).
+    :param state_normalization: ``preset``: normalise the state part of the observation with the env's
+        fixed statistics, as METRA does (:mod:`sb3_fog.envs.statistics`); ``None``: raw states. Scores
+        and metrics read raw states either way. Skill methods only.
     :param n_envs: parallel envs (with ``train_freq`` in steps: ``(episode_length, "step")``).
     :param vec_env: ``dummy`` (one process) or ``subproc``.
     :param vec_scoring: score the states of all envs in one batch (:class:`sb3_fog.wrappers.VecStateScoring`),
@@ -161,6 +166,8 @@ class EnvConfig:
     skill_dim: int = 2
     discrete: bool = False
     score_every: int = 1
+    score_key: str | None = None
+    state_normalization: str | None = None
     n_envs: int = 1
     vec_env: str = "dummy"
     vec_scoring: bool = False

@@ -15,23 +15,50 @@ from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.dodont import DoDont, make_instruction_score
 from sb3_fog.evaluate import REGIONS as EVALUATE_REGIONS
 from sb3_fog.experiments.config import ConfigError, ScoreConfig
 from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
 from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
-from sb3_fog.scores import CLIPScore, NoisyScore, Score, ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.scores import (
+    CLIPScore,
+    NoisyScore,
+    Score,
+    ant_north,
+    halfcheetah_not_flipped,
+    halfcheetah_run_minus_flip,
+    pixel_cheetah_left_floor,
+    point_north,
+)
 from sb3_fog.scores.clip import PRECISIONS
 from sb3_fog.scores.image_text import MODES, as_intentions
 
 # ---------------------------------------------------------------------------------------- methods
 #: Config ``method`` -> algorithm class. ``fr_sac`` trains on :class:`sb3_fog.wrappers.ScoreReward`,
-#: the others on :class:`sb3_fog.FoGWrapper`.
-METHODS: dict[str, type[BaseAlgorithm]] = {"fog": FoG, "metra": METRA, "lsd": LSD, "fr_sac": FRSAC}
+#: the others on :class:`sb3_fog.FoGWrapper`. ``metra_plus`` is FoG with a hand-written reward
+#: rescaled to [0, 1] as its score (e.g. ``halfcheetah_run_minus_flip``); ``dodont`` is DoDont with a
+#: saved instruction network as its score (``dodont_instruction``; DoDont+ is the same method with a
+#: network trained on demonstrations relabelled by a foundation-model score).
+METHODS: dict[str, type[BaseAlgorithm]] = {
+    "fog": FoG,
+    "metra": METRA,
+    "metra_plus": FoG,
+    "lsd": LSD,
+    "dodont": DoDont,
+    "fr_sac": FRSAC,
+}
 
 #: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
-SKILL_METHODS = ("fog", "metra", "lsd")
+SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "dodont")
+
+#: Methods that cannot run without a score: method -> what the score should be.
+SCORE_METHODS: dict[str, str] = {
+    "fr_sac": "FR-SAC is SAC rewarded with the score",
+    "metra_plus": "METRA+ multiplies METRA's reward by a hand-written reward in [0, 1] (e.g. halfcheetah_run_minus_flip)",
+    "dodont": "DoDont multiplies METRA's reward by its instruction network (score dodont_instruction)",
+}
 
 #: Constructor arguments the runner sets itself, and where a config sets them instead.
 RESERVED_ALGO_KWARGS: dict[str, str] = {
@@ -144,11 +171,15 @@ def _check_clip(kwargs: dict[str, Any], key: str) -> None:
         raise ConfigError(f"{key}.precision", f"must be one of {', '.join(PRECISIONS)}, got {kwargs['precision']!r}")
 
 
-def _check_llm_file(kwargs: dict[str, Any], key: str) -> None:
-    _check_alpha(kwargs, key)
+def _check_path(kwargs: dict[str, Any], key: str) -> None:
     path = kwargs.get("path")
     if isinstance(path, str) and not Path(path).is_file():
         raise ConfigError(f"{key}.path", f"names no file: {path} (relative paths are read from the working directory)")
+
+
+def _check_llm_file(kwargs: dict[str, Any], key: str) -> None:
+    _check_alpha(kwargs, key)
+    _check_path(kwargs, key)
 
 
 def _check_noisy(kwargs: dict[str, Any], key: str) -> None:
@@ -181,6 +212,12 @@ SCORES: dict[str, ScoreEntry] = {
     "halfcheetah_not_flipped": ScoreEntry(halfcheetah_not_flipped, halfcheetah_not_flipped),
     "ant_north": ScoreEntry(ant_north, ant_north),
     "point_north": ScoreEntry(point_north, point_north),
+    # METRA+'s hand-written reward on HalfCheetah, (r_run - r_flip) rescaled to [0, 1]
+    "halfcheetah_run_minus_flip": ScoreEntry(halfcheetah_run_minus_flip, halfcheetah_run_minus_flip),
+    # DoDont's frozen instruction network, from python -m sb3_fog.dodont train
+    "dodont_instruction": ScoreEntry(make_instruction_score, make_instruction_score, _check_path),
+    # the CPU stand-in for CLIP on the pixel cheetah's floor colours (sb3_fog/scores/floor_colour.py)
+    "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor),
     # model and tokenizer are Python objects, not config values
     "clip": ScoreEntry(make_clip_score, CLIPScore.__init__, _check_clip, skip=("self", "model", "tokenizer")),
     "llm_file": ScoreEntry(make_llm_file_score, make_llm_file_score, _check_llm_file),

@@ -15,6 +15,7 @@ import gymnasium as gym
 
 import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS
+from sb3_fog.envs.statistics import STATE_STATISTICS
 from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.config import (
     ConfigError,
@@ -30,6 +31,7 @@ from sb3_fog.experiments.registry import (
     METHODS,
     REGION_NAMES,
     RESERVED_ALGO_KWARGS,
+    SCORE_METHODS,
     SCORES,
     SKILL_METHODS,
     algorithm_parameters,
@@ -44,7 +46,7 @@ from sb3_fog.wrappers import FoGWrapper
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 
 #: FoGWrapper arguments the ``env`` section sets itself (or the runner does).
-_MANAGED_WRAPPER_ARGS = ("env", "skill_dim", "discrete", "score", "score_every", "skills", "phi")
+_MANAGED_WRAPPER_ARGS = ("env", "skill_dim", "discrete", "score", "score_every", "score_key", "state_normalization", "skills", "phi")
 
 
 def validate_config(config: ExperimentConfig) -> None:
@@ -59,8 +61,8 @@ def validate_config(config: ExperimentConfig) -> None:
     _check_env(config.env, config.method)
     if config.score is not None:
         validate_score(config.score, "score")
-    elif config.method == "fr_sac":
-        raise ConfigError("score", "is missing: FR-SAC is SAC rewarded with the score, it needs one")
+    elif config.method in SCORE_METHODS:
+        raise ConfigError("score", f"is missing: {SCORE_METHODS[config.method]}; it needs one")
     if config.env.vec_scoring and config.method == "fr_sac":
         raise ConfigError("env.vec_scoring", "cannot be used with fr_sac: its reward is the score, computed inside each env")
     if (
@@ -95,6 +97,17 @@ def _check_env(env: EnvConfig, method: str) -> None:
             raise ConfigError(f"env.{key}", f"must be >= 1, got {getattr(env, key)}")
     if env.discrete and env.skill_dim < 2:
         raise ConfigError("env.skill_dim", "must be >= 2 with discrete skills (one-hots)")
+    if env.score_key is not None and method not in SKILL_METHODS:
+        raise ConfigError("env.score_key", f"has no use with {method}: its ScoreReward scores the observation")
+    if env.state_normalization is not None:
+        if env.state_normalization != "preset":
+            raise ConfigError("env.state_normalization", f"must be 'preset' or null, got {env.state_normalization!r}")
+        if method not in SKILL_METHODS:
+            raise ConfigError("env.state_normalization", f"has no use with {method}: it trains on raw states")
+        if env.id not in STATE_STATISTICS:
+            raise ConfigError(
+                "env.state_normalization", f"no preset statistics for {env.id!r} (known: {', '.join(sorted(STATE_STATISTICS))})"
+            )
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
     steps = env.kwargs.get("max_episode_steps")

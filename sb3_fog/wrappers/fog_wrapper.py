@@ -7,11 +7,13 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores.base import Score
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.skill_reward import SkillReward
+from sb3_fog.wrappers.state_normalization import StateNormalization
 from sb3_fog.wrappers.state_scoring import StateScoring
 
 
@@ -20,6 +22,7 @@ class FoGWrapper(SkillReward):
 
     It stacks three one-job wrappers: :class:`StateScoring` (f(s') every N-th step, if a score is
     given) -> :class:`SkillObservation` (a skill per episode, observation ``[s, z]``) ->
+    (optionally :class:`StateNormalization`, METRA's fixed-statistics normaliser) ->
     :class:`SkillReward` (reward ``f(s') (phi(s') - phi(s))^T z``, phi trained online). The result
     works with stock SB3::
 
@@ -42,6 +45,12 @@ class FoGWrapper(SkillReward):
     :param discrete: one-hot skills (centred in the reward) instead of unit-sphere ones.
     :param score: the score f(s') of reached states; ``None`` for plain METRA.
     :param score_every: N: score every N-th state and hold it for the N-1 after.
+    :param score_key: score ``info[score_key]`` instead of the observation (e.g. ``"frames"`` of
+        :class:`sb3_fog.envs.pixel.StateWithFrames`: a frame classifier guiding a state policy).
+    :param state_normalization: normalise the state part of the observation with fixed statistics,
+        as METRA does: ``"preset"`` (the env id's entry of :data:`sb3_fog.envs.statistics.STATE_STATISTICS`),
+        a :class:`~sb3_fog.envs.statistics.StateStatistics`, or ``None`` (raw states). Scores and
+        metrics always read the raw state.
     :param skills: a ready skill space (overrides ``skill_dim`` and ``discrete``).
     :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
     :param train_phi: train phi online (the stock-SAC path).
@@ -63,6 +72,8 @@ class FoGWrapper(SkillReward):
         discrete: bool = False,
         score: Score | None = None,
         score_every: int = 1,
+        score_key: str | None = None,
+        state_normalization: str | StateStatistics | None = None,
         skills: SkillSpace | None = None,
         phi: MetraPhi | None = None,
         train_phi: bool = True,
@@ -81,8 +92,10 @@ class FoGWrapper(SkillReward):
         skills = skills if skills is not None else make_skill_space(skill_dim, discrete)
         inner: gym.Env = env
         if score is not None:
-            inner = StateScoring(inner, score, score_every)
+            inner = StateScoring(inner, score, score_every, score_key=score_key)
         inner = SkillObservation(inner, skills)
+        if state_normalization is not None:
+            inner = StateNormalization(inner, _statistics(env, state_normalization))
         if phi is None:
             state_shape = inner.get_wrapper_attr("state_shape")
             phi = MetraPhi(state_shape, skills.dim, net_arch=phi_net_arch, learning_rate=phi_learning_rate).to(device)
@@ -99,6 +112,14 @@ class FoGWrapper(SkillReward):
         self.score = score
 
     @property
+    def state_normalization(self) -> StateStatistics | None:
+        """The fixed statistics the state part of the observation is normalised with, if any."""
+        try:
+            return self.env.get_wrapper_attr("state_normalization")
+        except AttributeError:
+            return None
+
+    @property
     def skill_space(self) -> SkillSpace:
         return self.env.get_wrapper_attr("skill_space")
 
@@ -113,3 +134,14 @@ class FoGWrapper(SkillReward):
     def set_skill(self, skill: np.ndarray | None) -> None:
         """Fix the skill of every following episode (``None``: draw one per episode again)."""
         self.env.get_wrapper_attr("set_skill")(skill)
+
+
+def _statistics(env: gym.Env, state_normalization: str | StateStatistics) -> StateStatistics:
+    if isinstance(state_normalization, StateStatistics):
+        return state_normalization
+    if state_normalization != "preset":
+        raise ValueError(
+            f"state_normalization must be 'preset', a StateStatistics or None, got {state_normalization!r}"
+        )
+    spec = env.unwrapped.spec
+    return preset_statistics(spec.id if spec is not None else None)

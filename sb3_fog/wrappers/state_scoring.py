@@ -22,7 +22,8 @@ def checked_stride(score: Score, score_every: int) -> int:
 class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Puts the score f(s') of each reached state in ``info["score"]``.
 
-    The score is computed on the raw observation the wrapped env returns, every ``score_every``-th
+    The score is computed on the raw observation the wrapped env returns (or on ``info[score_key]``,
+    e.g. camera frames beside a state observation), every ``score_every``-th
     step of an episode (steps 0, N, 2N, ... counted from reset) and held for the N-1 steps after
     it, as the paper does to save foundation-model calls (ablation N = 1, 10, 20). The observation
     and reward pass through unchanged. A score that misbehaves raises
@@ -41,13 +42,17 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     :param env: the environment whose observations are scored.
     :param score: any :class:`sb3_fog.scores.Score`.
     :param score_every: N, the stride between scored states.
+    :param score_key: score ``info[score_key]`` instead of the observation (``None``: the observation).
     """
 
-    def __init__(self, env: gym.Env, score: Score, score_every: int = 1) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, score=score, score_every=score_every, _disable_deepcopy=True)
+    def __init__(self, env: gym.Env, score: Score, score_every: int = 1, score_key: str | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self, score=score, score_every=score_every, score_key=score_key, _disable_deepcopy=True
+        )
         gym.Wrapper.__init__(self, env)
         self.score_every = checked_stride(score, score_every)
         self.score = score
+        self.score_key = score_key
         self._steps = 0
         self._held = 1.0
 
@@ -58,7 +63,14 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         if self._steps % self.score_every == 0:
-            self._held = float(checked_scores(self.score, np.asarray(obs)[None])[0])
+            self._held = float(checked_scores(self.score, np.asarray(self._scored(obs, info))[None])[0])
         self._steps += 1
         info["score"] = self._held
         return obs, reward, terminated, truncated, info
+
+    def _scored(self, obs: Any, info: dict[str, Any]) -> Any:
+        if self.score_key is None:
+            return obs
+        if self.score_key not in info:
+            raise KeyError(f"StateScoring scores info[{self.score_key!r}], but the env's info has only {sorted(info)}")
+        return info[self.score_key]

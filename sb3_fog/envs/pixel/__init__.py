@@ -50,6 +50,7 @@ from sb3_fog.envs.pixel.floors import (
     LinearGradientFloor,
 )
 from sb3_fog.envs.pixel.models import PuppetString, TrackingCamera
+from sb3_fog.envs.pixel.state_with_frames import StateWithFrames
 
 if TYPE_CHECKING:
     from sb3_fog.envs import StateLayout
@@ -58,6 +59,8 @@ PIXEL_CHEETAH_ID = "sb3_fog/PixelCheetah-v0"
 PIXEL_QUADRUPED_ID = "sb3_fog/PixelQuadruped-v0"
 PIXEL_HUMANOID_ID = "sb3_fog/PixelHumanoid-v0"
 PIXEL_PUPPET_ID = "sb3_fog/PixelPuppet-v0"
+#: HalfCheetah with state observations and the pixel cheetah's frames in info["frames"] (DoDont, state policy)
+HALFCHEETAH_FRAMES_ID = "sb3_fog/HalfCheetahFrames-v0"
 
 #: id -> (entry point, episode length in steps, base-env frame_skip).
 #: The frame skips give DeepMind Control's control timesteps (the paper's pixel tasks are DMC's):
@@ -84,16 +87,24 @@ def register_pixel_envs() -> None:
     for env_id, (entry_point, episode_steps, frame_skip) in _PIXEL_ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry_point, max_episode_steps=episode_steps, kwargs={"frame_skip": frame_skip})
+    if HALFCHEETAH_FRAMES_ID not in gym.registry:
+        gym.register(
+            id=HALFCHEETAH_FRAMES_ID,
+            entry_point="sb3_fog.envs.pixel.state_with_frames:make_halfcheetah_with_frames",
+            max_episode_steps=200,
+        )
 
 
 def pixel_layouts() -> dict[str, StateLayout]:
     """:class:`sb3_fog.envs.StateLayout` of each pixel env id, indexing ``info["true_state"]``."""
     from sb3_fog.envs import StateLayout  # here, not at the top: sb3_fog.envs imports this package
 
-    return {
+    layouts = {
         env_id: StateLayout(position_dims=dims, pitch_dim=pitch, state_key="true_state")
         for env_id, (dims, pitch) in PIXEL_LAYOUT_DIMS.items()
     }
+    layouts[HALFCHEETAH_FRAMES_ID] = StateLayout(position_dims=(0,), pitch_dim=2)  # the observation is the state
+    return layouts
 
 
 def __getattr__(name: str) -> Any:
@@ -106,6 +117,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "CHEETAH_FLOOR",
+    "HALFCHEETAH_FRAMES_ID",
     "HUMANOID_FLOOR",
     "PIXEL_CHEETAH_ID",
     "PIXEL_HUMANOID_ID",
@@ -124,6 +136,7 @@ __all__ = [
     "PixelPuppetEnv",
     "PixelQuadrupedEnv",
     "PuppetString",
+    "StateWithFrames",
     "TrackingCamera",
     "pixel_layouts",
     "register_pixel_envs",

@@ -1,0 +1,130 @@
+"""DoDont's demonstrations and instruction network from the command line.
+
+Record "do" and "don't" videos from saved models (or random actions), then train the instruction
+network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` score loads::
+
+    python -m sb3_fog.dodont record --model runs/fog/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
+        --frames-key frames --episodes 4 --out demos/do.npz
+    python -m sb3_fog.dodont record --model runs/metra/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
+        --frames-key frames --episodes 4 --out demos/dont.npz
+    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --out demos/instruction.pt
+    # DoDont+: relabel the demonstration pairs by a score of the reached frame first
+    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-score pixel_cheetah_left_floor \\
+        --out demos/instruction_plus.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations
+from sb3_fog.dodont.instruction import frame_pairs, save_instruction_network, train_instruction_network
+
+
+def load_episodes(path: str | Path) -> list[np.ndarray]:
+    """The episodes of a demonstration file written by ``record`` (frames ``(T + 1, H, W, 3)`` each)."""
+    with np.load(path) as archive:
+        names = sorted((name for name in archive.files if name.startswith("episode_")), key=lambda n: int(n.split("_")[1]))
+        if not names:
+            raise ValueError(f"{path} holds no episodes (expected arrays episode_0, episode_1, ...)")
+        return [archive[name] for name in names]
+
+
+def record(args: argparse.Namespace) -> dict:
+    from sb3_fog import FoGWrapper
+    from sb3_fog.evaluate import load_model
+
+    if (args.model is None) == (args.skill_dim is None):
+        raise SystemExit("give --model (a saved skill model) or --skill-dim (random actions), not both")
+    model = load_model(args.model) if args.model else None
+    skills = model.skill_space if model is not None else None
+    env = FoGWrapper(
+        gym.make(args.env),
+        skills=skills,
+        skill_dim=args.skill_dim or 2,
+        state_normalization=getattr(model, "state_normalization", None),
+        train_phi=False,
+        phi_net_arch=(8,),
+    )
+    env.set_intrinsic_reward(False)
+    chosen = env.skill_space.evaluation_skills(args.episodes, np.random.default_rng(args.seed))
+    episodes = record_demonstrations(model, env, chosen, seed=args.seed, frames_key=args.frames_key)
+    env.close()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out, **{f"episode_{i}": episode for i, episode in enumerate(episodes)}, skills=chosen)
+    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].shape[0])}
+
+
+def train(args: argparse.Namespace) -> dict:
+    from sb3_fog.experiments.config import ScoreConfig
+    from sb3_fog.experiments.registry import build_score
+
+    do_episodes, dont_episodes = load_episodes(args.do), load_episodes(args.dont)
+    metadata: dict = {"do": str(args.do), "dont": str(args.dont)}
+    if args.relabel_score:
+        score = build_score(ScoreConfig(name=args.relabel_score))
+        relabelled = relabel_demonstrations(do_episodes, dont_episodes, score)
+        do_pairs, dont_pairs = relabelled.do_pairs, relabelled.dont_pairs
+        if len(do_pairs) == 0 or len(dont_pairs) == 0:
+            raise SystemExit(
+                f"relabelling by {args.relabel_score} left {len(do_pairs)} 'do' and {len(dont_pairs)} 'don't' pairs "
+                f"(moved {relabelled.moved_to_do} to 'do', {relabelled.moved_to_dont} to 'don't'; agreement "
+                f"{relabelled.accuracy:.1%}): the score sees no difference between the videos"
+            )
+        metadata["relabelling"] = {
+            "score": args.relabel_score,
+            "accuracy": relabelled.accuracy,
+            "moved_to_dont": relabelled.moved_to_dont,
+            "moved_to_do": relabelled.moved_to_do,
+        }
+    else:
+        do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
+    network, report = train_instruction_network(
+        do_pairs, dont_pairs, target_accuracy=args.target_accuracy, batch_size=args.batch_size,
+        max_steps=args.max_steps, device=args.device, seed=args.seed,
+    )
+    save_instruction_network(network, args.out, report, **metadata)
+    return {"out": str(args.out), "steps": report.steps, "accuracy": report.accuracy,
+            "reached_target": report.reached_target, **metadata}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sb3_fog.dodont", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+    rec = commands.add_parser("record", help="record demonstration videos from a saved model or random actions")
+    rec.add_argument("--model", default=None, help="a saved FoG / METRA / LSD / DoDont model (.zip)")
+    rec.add_argument("--skill-dim", type=int, default=None, help="random actions with this many skill dims (no model)")
+    rec.add_argument("--env", required=True, help="env id (pixel env, or sb3_fog/HalfCheetahFrames-v0 with --frames-key frames)")
+    rec.add_argument("--frames-key", default="state", help="info entry with the frames: state (pixel envs) or frames")
+    rec.add_argument("--episodes", type=int, default=4, help="videos to record (DoDont: 4)")
+    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--out", required=True, help="the .npz to write")
+    tr = commands.add_parser("train", help="train the instruction network on do / don't videos")
+    tr.add_argument("--do", required=True, help="the 'do' demonstrations (.npz from record)")
+    tr.add_argument("--dont", required=True, help="the 'don't' demonstrations (.npz from record)")
+    tr.add_argument("--relabel-score", default=None, help="DoDont+: relabel pairs by this ready score of the reached frame")
+    tr.add_argument("--target-accuracy", type=float, default=0.97)
+    tr.add_argument("--batch-size", type=int, default=1024)
+    tr.add_argument("--max-steps", type=int, default=5000)
+    tr.add_argument("--device", default="cpu")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--out", required=True, help="the .pt to write")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = build_parser().parse_args(argv)
+    result = record(args) if args.command == "record" else train(args)
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""A stand-in for CLIP on the colour-floor pixel envs: is the floor under the agent a desirable colour?
+
+The paper's area intentions are said through floor colours ("The underneath plane is Green-Blue"
+vs "... Yellow-Orange") and scored by CLIP on the frame. Real CLIP weights cannot be had on
+machines without internet, and a randomly initialised CLIP scores noise. :class:`FloorColourScore`
+asks the same question of the same input, the frame alone, without a model: it averages the colour
+of the bottom rows of the newest frame (the floor just under and in front of the body, where
+the tracking camera looks down) and says "desirable" if that colour's chromaticity is nearer to a
+desirable reference colour than to every undesirable one. It never reads the true position, so it
+errs where the floor's colour is ambiguous (the green-to-yellow blend right of x = 0 on the
+cheetah's floor), as a foundation model would.
+
+Use it to run the pixel pipeline end to end on a CPU; use :class:`sb3_fog.scores.CLIPScore` for
+results that speak for CLIP.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from sb3_fog.scores.base import Score
+from sb3_fog.scores.image_text import latest_frame
+
+RGB = tuple[float, float, float]
+
+
+def _chromaticity(colours: np.ndarray) -> np.ndarray:
+    """RGB -> RGB / (R + G + B): colour without brightness (grid lines and shading only darken)."""
+    colours = np.asarray(colours, dtype=np.float64)
+    return colours / np.maximum(colours.sum(axis=-1, keepdims=True), 1e-6)
+
+
+class FloorColourScore(Score):
+    """Scores frames by the colour of the floor in their bottom rows: 1 if nearer a desirable
+    reference colour than any undesirable one, else ``alpha``.
+
+    Example (the pixel cheetah's "avoid the right area")::
+
+        >>> from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
+        >>> score = FloorColourScore(desirable=(BLUE, TEAL, GREEN), undesirable=(YELLOW, ORANGE))
+        >>> frames = np.zeros((2, 64, 64, 3), dtype=np.uint8)
+        >>> frames[0, 48:] = (60, 180, 70)  # green floor
+        >>> frames[1, 48:] = (240, 200, 30)  # yellow floor
+        >>> score(frames).tolist()
+        [1.0, 0.0]
+
+    :param desirable: reference RGB colours (in [0, 1]) of the floor where the agent should be.
+    :param undesirable: reference RGB colours of the floor it should avoid.
+    :param alpha: the score of an undesirable frame (paper eq. fs).
+    :param bottom_rows: the fraction of the frame's rows, counted from the bottom, that is averaged.
+    :param name: the score's name in logs and errors.
+    """
+
+    def __init__(
+        self,
+        desirable: Sequence[RGB],
+        undesirable: Sequence[RGB],
+        alpha: float = 0.0,
+        bottom_rows: float = 0.25,
+        name: str = "floor_colour",
+    ) -> None:
+        if not desirable or not undesirable:
+            raise ValueError("give at least one desirable and one undesirable reference colour")
+        references = np.asarray([*desirable, *undesirable], dtype=np.float64)
+        if references.ndim != 2 or references.shape[1] != 3 or not ((references >= 0) & (references <= 1)).all():
+            raise ValueError(f"reference colours must be RGB triples in [0, 1], got {references.tolist()}")
+        if not 0.0 <= alpha <= 1.0:
+            raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+        if not 0.0 < bottom_rows <= 1.0:
+            raise ValueError(f"bottom_rows must be in (0, 1], got {bottom_rows}")
+        self._references = _chromaticity(references)
+        self._desirable = np.arange(len(references)) < len(desirable)
+        self.alpha = float(alpha)
+        self.bottom_rows = float(bottom_rows)
+        self.name = name
+
+    def floor_colours(self, frames: np.ndarray) -> np.ndarray:
+        """The mean RGB colour (in [0, 1]) of the bottom rows of each newest frame, shape ``(B, 3)``."""
+        frames = latest_frame(frames)
+        rows = max(1, int(round(frames.shape[1] * self.bottom_rows)))
+        return frames[:, -rows:].reshape(len(frames), -1, 3).mean(axis=1) / 255.0
+
+    def score_batch(self, states: np.ndarray) -> np.ndarray:
+        colours = _chromaticity(self.floor_colours(states))
+        distances = np.linalg.norm(colours[:, None, :] - self._references[None], axis=-1)
+        nearest = distances.argmin(axis=1)
+        return np.where(self._desirable[nearest], 1.0, self.alpha).astype(np.float32)
+
+
+def pixel_cheetah_left_floor(alpha: float = 0.0) -> FloorColourScore:
+    """The stand-in for CLIP's "The underneath plane is Green-Blue" vs "... Yellow-Orange" on
+    ``sb3_fog/PixelCheetah-v0`` (avoid the right area): the floor's own colour stops as references."""
+    from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
+
+    return FloorColourScore(
+        desirable=(BLUE, TEAL, GREEN), undesirable=(YELLOW, ORANGE), alpha=alpha, name="pixel_cheetah_left_floor"
+    )

@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+
+from sb3_fog.envs.pixel import PixelCheetahEnv
+from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, YELLOW
+from sb3_fog.experiments.config import ScoreConfig
+from sb3_fog.experiments.registry import build_score
+from sb3_fog.scores import FloorColourScore, pixel_cheetah_left_floor
+
+
+def frames_of(colour, brightness=1.0, rows=16):
+    frames = np.zeros((1, 64, 64, 9), dtype=np.uint8)
+    frames[0, -rows:, :, -3:] = np.round(np.asarray(colour) * 255 * brightness)
+    return frames
+
+
+def test_the_newest_frames_floor_colour_decides():
+    score = FloorColourScore(desirable=(GREEN, BLUE), undesirable=(YELLOW, ORANGE), alpha=0.2)
+    assert score(frames_of(GREEN))[0] == 1.0
+    assert score(frames_of(ORANGE))[0] == pytest.approx(0.2)
+    # darker floor (grid lines, shade) has the same chromaticity: same answer
+    assert score(frames_of(YELLOW, brightness=0.5))[0] == pytest.approx(0.2)
+    # an older stacked frame does not count
+    frames = frames_of(GREEN)
+    frames[0, :, :, :3] = 255
+    frames[0, :, :, 0] = 250
+    assert score(frames)[0] == 1.0
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="at least one desirable"):
+        FloorColourScore(desirable=(), undesirable=(YELLOW,))
+    with pytest.raises(ValueError, match="RGB triples in"):
+        FloorColourScore(desirable=((0.0, 300.0, 0.0),), undesirable=(YELLOW,))
+    with pytest.raises(ValueError, match="bottom_rows"):
+        FloorColourScore(desirable=(GREEN,), undesirable=(YELLOW,), bottom_rows=0.0)
+
+
+@pytest.mark.parametrize(("x", "expected"), [(-30.0, 1.0), (-10.0, 1.0), (15.0, 0.0), (35.0, 0.0)])
+def test_pixel_cheetah_frames_left_of_the_middle_are_desirable(x, expected):
+    env = PixelCheetahEnv()
+    env.reset(seed=0)
+    qpos = env.data.qpos.copy()
+    qpos[0] = x
+    env.set_state(qpos, env.data.qvel)
+    obs, *_ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    env.close()
+    assert pixel_cheetah_left_floor()(obs[None])[0] == expected
+
+
+def test_configs_can_name_it():
+    score = build_score(ScoreConfig(name="pixel_cheetah_left_floor", kwargs={"alpha": 0.1}))
+    assert isinstance(score, FloorColourScore) and score.alpha == pytest.approx(0.1)
