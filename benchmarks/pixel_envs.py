@@ -1,6 +1,6 @@
 """Frames per second of the pixel envs, side by side: policy steps per second including rendering.
 
-For each ``sb3_fog/Pixel*`` env (made with ``gym.make``, random actions) it times, in turn, chunks of
+For each ``sb3_fog/Pixel*`` env, Franka Kitchen's included (made with ``gym.make``, random actions) it times, in turn, chunks of
 ``--steps`` calls of
 
 - ``step``: a full env step: ``action_repeat`` (2) base-env steps, the kinematics refresh, one 64x64
@@ -39,9 +39,10 @@ from sb3_fog.envs.pixel import (  # noqa: E402
     PIXEL_QUADRUPED_ID,
     register_pixel_envs,
 )
+from sb3_fog.envs.kitchen import PIXEL_KITCHEN_ID, register_kitchen_envs  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "pixel_envs.json"
-ENV_IDS = (PIXEL_CHEETAH_ID, PIXEL_QUADRUPED_ID, PIXEL_HUMANOID_ID, PIXEL_PUPPET_ID)
+ENV_IDS = (PIXEL_CHEETAH_ID, PIXEL_QUADRUPED_ID, PIXEL_HUMANOID_ID, PIXEL_PUPPET_ID, PIXEL_KITCHEN_ID)
 MEASURES = ("step", "render", "physics")
 
 
@@ -102,9 +103,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300, help="calls per timed chunk")
     parser.add_argument("--repeats", type=int, default=3, help="rounds over all envs")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the results file")
     args = parser.parse_args()
     th.set_num_threads(1)
     register_pixel_envs()
+    register_kitchen_envs()
     runners = {env_id: Runner(env_id, args.seed) for env_id in ENV_IDS}
     for runner in runners.values():  # warm-up: first frames, caches
         runner.per_second("step", 20)
@@ -127,10 +130,10 @@ def main() -> None:
         "steps_per_second": results,
         "all_chunks": chunks,
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(record, indent=2) + "\n")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(record, indent=2) + "\n")
     print(markdown_table(results))
-    print(f"\nwritten to {RESULTS}")
+    print(f"\nwritten to {args.out}")
 
 
 if __name__ == "__main__":

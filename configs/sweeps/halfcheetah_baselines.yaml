@@ -1,0 +1,31 @@
+# The paper's Figure 4 comparison on state HalfCheetah "do not flip over", the methods that need
+# nothing but a config: FoG, METRA, METRA+ (METRA's reward times (r_run - r_flip) rescaled to
+# [0, 1]), LSD, FR-SAC (SAC on the not-flipped score as reward, METRA's schedule for the same
+# number of gradient steps). DoDont and DoDont+ need demonstration videos and a trained instruction
+# network first: docs/experiments.md, "DoDont on HalfCheetah". 3 seeds at the cpu profile
+# (`--set epochs=1000`: ~45 min per run on our 2 cores, two at a time: ~6 hours for the 15 runs);
+# FoG and METRA share their folders' names with sweeps/halfcheetah_noflip.yaml, so pointing both
+# at one --out reuses finished runs.
+#   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
+name: halfcheetah_baselines
+base: ../halfcheetah_noflip.yaml
+profile: cpu
+seeds: [0, 1, 2]
+methods:
+  fog: {}
+  metra: {}
+  metra_plus: {score: {name: halfcheetah_run_minus_flip}}
+  lsd: {}
+  fr_sac:  # SAC's own arguments only (no phi, no dual), METRA's schedule; SAC on raw states
+    env.state_normalization: null
+    algo_kwargs:
+      learning_rate: 1.0e-4
+      batch_size: 256
+      buffer_size: 1000000
+      learning_starts: 10000
+      train_freq: [8, episode]
+      gradient_steps: 50
+      gamma: 0.99
+      tau: 0.005
+      ent_coef: auto_0.01
+      policy_kwargs: {net_arch: [256, 256]}
