@@ -32,6 +32,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
 
+from sb3_fog.envs.kitchen import PIXEL_KITCHEN_ID, register_kitchen_envs  # noqa: E402
 from sb3_fog.envs.pixel import (  # noqa: E402
     PIXEL_CHEETAH_ID,
     PIXEL_HUMANOID_ID,
@@ -39,7 +40,6 @@ from sb3_fog.envs.pixel import (  # noqa: E402
     PIXEL_QUADRUPED_ID,
     register_pixel_envs,
 )
-from sb3_fog.envs.kitchen import PIXEL_KITCHEN_ID, register_kitchen_envs  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "pixel_envs.json"
 ENV_IDS = (PIXEL_CHEETAH_ID, PIXEL_QUADRUPED_ID, PIXEL_HUMANOID_ID, PIXEL_PUPPET_ID, PIXEL_KITCHEN_ID)

@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from sb3_fog.envs import StateLayout  # noqa: E402
 from sb3_fog.envs.pixel import (  # noqa: E402
+    HALFCHEETAH_FRAMES_ID,
     PIXEL_CHEETAH_ID,
     PIXEL_HUMANOID_ID,
     PIXEL_LAYOUT_DIMS,
@@ -159,7 +160,9 @@ def test_info_holds_the_true_state(env_id, env):
 
 def test_layouts_index_true_state():
     layouts = pixel_layouts()
-    assert set(layouts) == set(ALL_IDS)
+    # and HalfCheetahFrames-v0, whose observation is the state itself
+    assert set(layouts) == {*ALL_IDS, HALFCHEETAH_FRAMES_ID}
+    assert layouts[HALFCHEETAH_FRAMES_ID] == StateLayout(position_dims=(0,), pitch_dim=2)
     assert layouts[PIXEL_CHEETAH_ID] == StateLayout(position_dims=(0,), pitch_dim=2, state_key="true_state")
     assert all(layouts[env_id] == StateLayout(position_dims=(0, 1), state_key="true_state") for env_id in ALL_IDS[1:])
     from sb3_fog.envs import LAYOUTS
