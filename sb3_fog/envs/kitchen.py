@@ -615,7 +615,7 @@ __all__ = [
     "END_EFFECTOR_SITE",
     "KITCHEN_EPISODE_STEPS",
     "KITCHEN_ID",
-    "KITCHEN_LAYOUTS",
+    "KITCHEN_LAYOUTS",  # noqa: F822 (module __getattr__ builds it on first access)
     "KITCHEN_TASKS",
     "KITCHEN_VIEW",
     "PIXEL_KITCHEN_ID",
