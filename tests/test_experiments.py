@@ -44,6 +44,10 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     assert "| tiny_point | `sb3_fog/PointNav-v0` | fog | default | - |" in text
     assert "Skipped 1 metrics.json" in text  # the eval's, which has no training config
     assert (tmp_path / "report.png").stat().st_size > 1000
+    # the periodic evaluation (every 800 steps) as a learning curve
+    assert "## During training" in text and "| tiny_point | fog | default |" in text
+    assert "| 800 |" in text.split("## During training")[1]
+    assert (tmp_path / "report_curves.png").stat().st_size > 1000
 
 
 class Killed(Exception):

@@ -1,4 +1,5 @@
-"""Collect the ``metrics.json`` of finished runs into a markdown table (mean +- std over seeds) and a bar figure.
+"""Collect the ``metrics.json`` of finished runs into a markdown table (mean +- std over seeds) and a bar figure,
+and their periodic evaluations (``eval/evaluations.jsonl``) into learning curves.
 
 Runs are grouped by experiment, env, method and setting, and by the rest of their config: two runs
 are pooled only when they differ in nothing but the seed (and how they were watched: progress bar,
@@ -169,6 +170,63 @@ def bar_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
     return Path(path)
 
 
+def evaluation_curves(group: RunGroup, metric: str) -> dict[int, np.ndarray]:
+    """Env steps -> the metric of each seed's periodic evaluation at that step (``region_share`` in %).
+
+    Only steps that every run of the group evaluated are kept, so each point pools the same seeds.
+    """
+    scale = 100.0 if metric == "region_share" else 1.0
+    per_run = []
+    for report in group.reports:
+        path = Path(report["_path"]).parent / "eval" / "evaluations.jsonl"
+        rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()] if path.is_file() else []
+        per_run.append({int(row["timesteps"]): float(row[metric]) * scale for row in rows if metric in row})
+    common = set.intersection(*(set(run) for run in per_run)) if per_run else set()
+    return {step: np.array([run[step] for run in per_run]) for step in sorted(common)}
+
+
+def curves_table(groups: list[RunGroup]) -> str:
+    """Mean ± std over seeds of the main metrics at each periodic evaluation, one row per group and step."""
+    metrics = [m for m in MAIN_METRICS if m != "mean_score" and any(evaluation_curves(g, m) for g in groups)]
+    if not metrics:
+        return ""
+    lines = ["| experiment | method | setting | config | env steps | " + " | ".join(MAIN_METRICS[m] for m in metrics) + " |",
+             "|---|---|---|---|---:|" + "---:|" * len(metrics)]
+    for group in groups:
+        curves = {metric: evaluation_curves(group, metric) for metric in metrics}
+        for step in sorted(set().union(*(curve.keys() for curve in curves.values()))):
+            cells = [_mean_std(curves[m][step]) if step in curves[m] else "" for m in metrics]
+            lines.append(f"| {group.experiment} | {group.method} | {group.setting} | {group.fingerprint} | {step:,} | "
+                         + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def curves_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
+    """One panel per main metric: each group's mean over seeds against env steps, ± std shaded."""
+    metrics = [m for m in MAIN_METRICS if m != "mean_score" and any(evaluation_curves(g, m) for g in groups)]
+    if not metrics:
+        return None
+    figure = Figure(figsize=(4.5 * len(metrics), 3.6))
+    FigureCanvasAgg(figure)
+    for index, metric in enumerate(metrics):
+        axis = figure.add_subplot(1, len(metrics), index + 1)
+        for number, group in enumerate(groups):
+            curve = evaluation_curves(group, metric)
+            if not curve:
+                continue
+            steps = np.array(sorted(curve))
+            mean = np.array([curve[step].mean() for step in steps])
+            std = np.array([curve[step].std() for step in steps])
+            axis.plot(steps, mean, color=f"C{number % 10}", label=f"{group.experiment} {group.label} ({len(group.reports)} seeds)")
+            axis.fill_between(steps, mean - std, mean + std, color=f"C{number % 10}", alpha=0.2)
+        axis.set_xlabel("env steps")
+        axis.set_title(MAIN_METRICS[metric], fontsize=9)
+    figure.axes[0].legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(path, dpi=90, format="png")
+    return Path(path)
+
+
 def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, Path, Path | None]:
     """Collect the runs under ``root`` and write the markdown report and its figure.
 
@@ -195,6 +253,13 @@ def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, 
     ]
     if figure_path is not None:
         text += ["", f"![main metrics]({figure_path.name})"]
+    curves = curves_table(groups)
+    if curves:
+        curves_path = curves_figure(groups, markdown_path.with_name(markdown_path.stem + "_curves.png"))
+        text += ["", "## During training", "", "Periodic evaluations (`eval/evaluations.jsonl`), mean ± std over the seeds "
+                 "that all evaluated at that step.", "", curves]
+        if curves_path is not None:
+            text += ["", f"![learning curves]({curves_path.name})"]
     if skipped:
         text += ["", f"Skipped {len(skipped)} metrics.json without a training config (e.g. from `sb3-fog eval`)."]
     markdown = "\n".join(text) + "\n"
