@@ -41,6 +41,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_fog.dodont import DoDont
 from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs.statistics import preset_statistics
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
@@ -160,6 +161,7 @@ def evaluate_saved_model(
     video_format: str = "mp4",
     max_episode_steps: int | None = None,
     seed: int = 0,
+    state_normalization: str | None = None,
 ) -> dict[str, Any]:
     """Evaluate a saved model and write ``metrics.json``, ``skills.png`` and a video to ``out_dir``.
 
@@ -182,6 +184,9 @@ def evaluate_saved_model(
     :param video_format: ``"mp4"`` (needs imageio-ffmpeg; falls back to gif without it) or ``"gif"``.
     :param max_episode_steps: a shorter (or longer) episode than the env id's.
     :param seed: seed of the evaluation skills and episode resets.
+    :param state_normalization: ``"preset"``: the model saw states normalised with the env's preset
+        statistics. Models saved by this version of sb3_fog carry their statistics and need nothing
+        here; for older files, say it (a contradiction with the file's own is an error).
     :return: what ``metrics.json`` holds: ``{"metrics": ..., "settings": ..., "files": ...}``.
     """
     if n_skills < 1 or video_skills < 0:
@@ -190,8 +195,16 @@ def evaluate_saved_model(
         raise ValueError(f"video_format must be 'mp4' or 'gif', got {video_format!r}")
     if score is not None and score not in SCORES:
         raise ValueError(f"unknown score {score!r}; choose one of {sorted(SCORES)}")
+    if state_normalization not in (None, "preset"):
+        raise ValueError(f"state_normalization must be 'preset' or None, got {state_normalization!r}")
     spec = registered_spec(env_id)
     model = load_model(model_path, algo)
+    statistics = getattr(model, "state_normalization", None)
+    if state_normalization == "preset":
+        preset = preset_statistics(env_id)
+        if statistics is not None and statistics != preset:
+            raise ValueError(f"{model_path} was trained with other state statistics than {env_id}'s preset")
+        statistics = preset
     skill_free = isinstance(model, FRSAC)  # one policy, no skill: roll it out under a 1-D dummy skill
     skill_space = make_skill_space(1) if skill_free else resolve_skill_space(model, skill_dim, discrete)
 
@@ -200,7 +213,7 @@ def evaluate_saved_model(
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
     env = FoGWrapper(
         base, skills=skill_space, score=SCORES[score]() if score else None,
-        state_normalization=getattr(model, "state_normalization", None), train_phi=False, phi_net_arch=(8,),
+        state_normalization=statistics, train_phi=False, phi_net_arch=(8,),
     )
     env.set_intrinsic_reward(False)  # rollouts ignore rewards
     if skill_free:
@@ -242,6 +255,7 @@ def evaluate_saved_model(
             "score": score,
             "max_episode_steps": max_episode_steps,
             "seed": seed,
+            "state_normalization": None if statistics is None else "normalised (fixed statistics)",
         },
         "files": files,
     }
@@ -287,6 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4")
     parser.add_argument("--max-episode-steps", type=int, default=None, help="override the env's episode length")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--state-normalization", choices=("preset",), default=None,
+                        help="the model saw preset-normalised states (only for files that do not store their statistics)")
     return parser
 
 
@@ -300,8 +316,9 @@ def main(argv: list[str] | None = None) -> None:
             args.model, args.env, out_dir=args.out, algo=args.algo, skill_dim=args.skill_dim, discrete=args.discrete,
             region=args.region, score=args.score, n_skills=args.n_skills, video_skills=args.video_skills,
             video_format=args.video_format, max_episode_steps=args.max_episode_steps, seed=args.seed,
+            state_normalization=args.state_normalization,
         )
-    except (FileNotFoundError, ValueError) as error:
+    except (FileNotFoundError, ValueError, KeyError) as error:
         parser.error(str(error))
     for key, value in report["metrics"].items():
         print(f"{key:>20}: {value:.4g}")

@@ -77,3 +77,24 @@ def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
     assert isinstance(loaded, FoG) and loaded.state_normalization == HALF
     with pytest.raises(ValueError, match="normalises states with None"):
         loaded.set_env(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(8,)))
+
+
+def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
+    from sb3_fog.evaluate import evaluate_saved_model
+
+    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
+                     state_normalization="preset", phi_net_arch=(8,))
+    model = tiny_fog(env).learn(100)
+    model.save(tmp_path / "new.zip")
+    del model.state_normalization  # as in files saved before the model kept its statistics
+    model.save(tmp_path / "old.zip")
+    common = {"env_id": "sb3_fog/HalfCheetah-v0", "n_skills": 3, "video_skills": 0, "max_episode_steps": 20}
+    new = evaluate_saved_model(tmp_path / "new.zip", out_dir=tmp_path / "a", **common)
+    old_as_preset = evaluate_saved_model(tmp_path / "old.zip", out_dir=tmp_path / "b", state_normalization="preset", **common)
+    assert new["metrics"] == old_as_preset["metrics"]
+    assert new["settings"]["state_normalization"] is not None
+    other = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
+                       state_normalization=StateStatistics((0.0,) * 18, (2.0,) * 18))
+    tiny_fog(other).learn(100).save(tmp_path / "other.zip")
+    with pytest.raises(ValueError, match="other state statistics"):
+        evaluate_saved_model(tmp_path / "other.zip", out_dir=tmp_path / "c", state_normalization="preset", **common)

@@ -129,6 +129,8 @@ def _eval(argv: list[str]) -> int:
             extra["--score"] = config.score.name
         if config.eval.region in REGIONS:
             extra["--region"] = str(config.eval.region)
+        if config.env.state_normalization is not None:
+            extra["--state-normalization"] = config.env.state_normalization
         # METRA+ is FoG with another score; every other method is its own class
         extra["--algo"] = "fog" if config.method == "metra_plus" else config.method
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
