@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.evaluation import Predictor
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 
@@ -92,6 +93,9 @@ class SkillSelection(gym.Wrapper):
     :param skill_space: the model's skills; by default ``skill_policy.skill_space``.
     :param every: K, low-level steps per skill choice (paper: 50).
     :param deterministic: run the skill policy's mean action.
+    :param state_normalization: the fixed statistics the skill policy's states were normalised with
+        in training; by default the model's own (``skill_policy.state_normalization``, None for raw
+        states). The controller itself sees the raw state.
     """
 
     def __init__(
@@ -101,6 +105,7 @@ class SkillSelection(gym.Wrapper):
         skill_space: SkillSpace | None = None,
         every: int = 50,
         deterministic: bool = True,
+        state_normalization: StateStatistics | None = None,
     ) -> None:
         super().__init__(env)
         if not isinstance(env.observation_space, spaces.Box) or len(env.observation_space.shape) != 1:
@@ -111,6 +116,9 @@ class SkillSelection(gym.Wrapper):
         self.skill_policy = skill_policy
         self.every = int(every)
         self.deterministic = deterministic
+        statistics = state_normalization or getattr(skill_policy, "state_normalization", None)
+        self._mean = None if statistics is None else np.asarray(statistics.mean, dtype=np.float32)
+        self._std = None if statistics is None else np.asarray(statistics.std, dtype=np.float32)
         goal_dims = len(env.get_wrapper_attr("goal")) if _has_goal(env) else 0
         low = np.concatenate([env.observation_space.low, np.full(goal_dims, -np.inf)]).astype(np.float32)
         self.observation_space = spaces.Box(
@@ -142,7 +150,8 @@ class SkillSelection(gym.Wrapper):
         skill = self.skill_of(action)
         total, terminated, truncated, info = 0.0, False, False, {}
         for _ in range(self.every):
-            low_action, _ = self.skill_policy.predict(np.concatenate([self._state, skill]), deterministic=self.deterministic)
+            policy_state = self._state if self._mean is None else (self._state - self._mean) / self._std
+            low_action, _ = self.skill_policy.predict(np.concatenate([policy_state, skill]), deterministic=self.deterministic)
             state, reward, terminated, truncated, info = self.env.step(low_action)
             self._state = np.asarray(state, dtype=np.float32)
             total += float(reward)

@@ -17,6 +17,7 @@ class RecordingSkillPolicy:
     def predict(self, observation, deterministic=True):
         skill = observation[-self.skill_space.dim :]
         self.calls.append(skill.copy())
+        self.states = getattr(self, "states", []) + [observation[: -self.skill_space.dim].copy()]
         direction = skill[:2] if len(skill) >= 2 else np.array([skill[0], 0.0])
         return direction.astype(np.float32), None
 
@@ -61,3 +62,15 @@ def test_a_sac_controller_trains_on_frozen_skills():
     controller = SAC("MlpPolicy", env, learning_starts=10, batch_size=16, policy_kwargs={"net_arch": [16]}, seed=0)
     controller.learn(40)
     assert controller.num_timesteps == 40
+
+
+def test_the_skill_policy_sees_states_normalised_as_in_its_training():
+    from sb3_fog.envs.statistics import StateStatistics
+
+    policy = RecordingSkillPolicy(ContinuousSkills(2))
+    policy.state_normalization = StateStatistics(mean=(1.0, 2.0), std=(2.0, 4.0))
+    env = SkillSelection(point_task(low=20.0, high=30.0), policy, every=1)
+    obs, _ = env.reset(seed=0)
+    env.step(np.array([1.0, 0.0], dtype=np.float32))
+    np.testing.assert_allclose(policy.states[0], (obs[:2] - [1.0, 2.0]) / [2.0, 4.0], rtol=1e-6)
+    assert obs.shape == (4,)  # the controller sees the raw state and the goal

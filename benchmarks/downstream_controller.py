@@ -1,0 +1,106 @@
+"""The paper's downstream task on HalfCheetah: a SAC controller picks a frozen skill every K = 50 steps
+to reach a goal g ~ U[-10, 10] along x (reward 10 when within 1 of it, which ends the episode).
+
+For each saved skill model (``--model NAME PATH``, e.g. the FoG and METRA runs of
+``sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml``) it trains ``--seeds`` controllers (stock
+SB3 SAC, 2 x 256, one gradient step per skill choice) for ``--steps`` skill choices and then measures
+the success rate over ``--eval-episodes`` fresh goals (deterministic controller). Appends one JSON
+line per controller to ``benchmarks/results/downstream_controller.jsonl``.
+
+    python benchmarks/downstream_controller.py --steps 3000 --seeds 0 1 2 \\
+        --model fog runs/halfcheetah_noflip/default-fog-seed0/model.zip \\
+        --model metra runs/halfcheetah_noflip/default-metra-seed0/model.zip
+    python benchmarks/downstream_controller.py --summary
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import SAC
+
+from sb3_fog.downstream import GoalReaching, SkillSelection
+from sb3_fog.envs import HALFCHEETAH_ID
+from sb3_fog.envs.statistics import preset_statistics
+from sb3_fog.evaluate import load_model
+
+RESULTS = Path(__file__).parent / "results" / "downstream_controller.jsonl"
+
+
+def make_task(model, statistics) -> SkillSelection:
+    return SkillSelection(GoalReaching(gym.make(HALFCHEETAH_ID)), skill_policy=model, every=50,
+                          state_normalization=statistics)
+
+
+def success_rate(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> float:
+    successes = 0
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        done, reward = False, 0.0
+        while not done:
+            action, _ = controller.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        successes += int(terminated and reward > 0)
+    return successes / episodes
+
+
+def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool) -> dict:
+    model = load_model(path)
+    statistics = getattr(model, "state_normalization", None) or (preset_statistics(HALFCHEETAH_ID) if preset else None)
+    env = make_task(model, statistics)
+    started = time.perf_counter()
+    controller = SAC("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [256, 256]}, seed=seed,
+                     device="cpu", verbose=0)
+    before = success_rate(controller, make_task(model, statistics), eval_episodes, seed=10_000)
+    controller.learn(steps)
+    after = success_rate(controller, make_task(model, statistics), eval_episodes, seed=10_000)
+    return {"skills": name, "model": path, "seed": seed, "controller_steps": steps, "env_steps_per_choice": 50,
+            "success_before_training": before, "success_rate": after, "eval_episodes": eval_episodes,
+            "minutes": (time.perf_counter() - started) / 60}
+
+
+def summary() -> None:
+    rows = [json.loads(line) for line in RESULTS.read_text().splitlines() if line.strip()]
+    print("| skills | controller steps | seeds | success rate (mean +- std) | untrained controller |")
+    print("|---|---:|---|---|---|")
+    for name in dict.fromkeys(row["skills"] for row in rows):
+        for steps in sorted({row["controller_steps"] for row in rows if row["skills"] == name}):
+            picked = [row for row in rows if row["skills"] == name and row["controller_steps"] == steps]
+            rates = np.array([row["success_rate"] for row in picked]) * 100
+            before = np.array([row["success_before_training"] for row in picked]) * 100
+            seeds = ",".join(str(row["seed"]) for row in picked)
+            print(f"| {name} | {steps} | {seeds} | {rates.mean():.1f}% +- {rates.std():.1f} | {before.mean():.1f}% |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", nargs=2, action="append", metavar=("NAME", "PATH"), default=[])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--steps", type=int, default=3000, help="controller steps (skill choices) per controller")
+    parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--preset", action="store_true",
+                        help="the models saw preset-normalised states but do not store their statistics")
+    parser.add_argument("--summary", action="store_true")
+    args = parser.parse_args()
+    if args.summary:
+        summary()
+        return
+    th.set_num_threads(1)
+    for seed in args.seeds:
+        for name, path in args.model:
+            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset)
+            RESULTS.parent.mkdir(exist_ok=True)
+            with RESULTS.open("a") as file:
+                file.write(json.dumps(row) + "\n")
+            print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
