@@ -7,9 +7,10 @@
 # Profiles (pick one: the base has no budget):
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks.
 #          Our 2-core CPU runs this at ~178 steps/s (benchmarks/RESULTS.md): ~22 hours; use a GPU.
-#   cpu    1,500 epochs = 2.4M env steps at 2 x 256: ~1,000 steps/s measured on our 2 cores with one
-#          torch thread (RESULTS.md) -> about 45 minutes with the evaluations. DESIGN.md section 4: skills
-#          spread over tens of cells by 1,000-2,000 epochs, METRA's flips show up in that window.
+#   cpu    1,500 epochs = 2.4M env steps at 2 x 256. Measured (benchmarks/RESULTS.md): 1,000 epochs took
+#          41-42 min per run with two runs side by side on our 2 cores (one torch thread each), so
+#          1,500 epochs take about an hour. With the preset state normalisation the skills spread over
+#          tens of cells by epoch 300 and METRA's flips show from epoch 200 on.
 #
 #   sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set method=metra]
 name: halfcheetah_noflip
