@@ -187,7 +187,7 @@ def evaluation_curves(group: RunGroup, metric: str) -> dict[int, np.ndarray]:
 
 def curves_table(groups: list[RunGroup]) -> str:
     """Mean ± std over seeds of the main metrics at each periodic evaluation, one row per group and step."""
-    metrics = [m for m in MAIN_METRICS if m != "mean_score" and any(evaluation_curves(g, m) for g in groups)]
+    metrics = [m for m in MAIN_METRICS if any(evaluation_curves(g, m) for g in groups)]
     if not metrics:
         return ""
     lines = ["| experiment | method | setting | config | env steps | " + " | ".join(MAIN_METRICS[m] for m in metrics) + " |",
@@ -203,7 +203,7 @@ def curves_table(groups: list[RunGroup]) -> str:
 
 def curves_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
     """One panel per main metric: each group's mean over seeds against env steps, ± std shaded."""
-    metrics = [m for m in MAIN_METRICS if m != "mean_score" and any(evaluation_curves(g, m) for g in groups)]
+    metrics = [m for m in MAIN_METRICS if any(evaluation_curves(g, m) for g in groups)]
     if not metrics:
         return None
     figure = Figure(figsize=(4.5 * len(metrics), 3.6))
