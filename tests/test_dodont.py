@@ -144,3 +144,10 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
         main([*arguments, "--relabel-score", "pixel_cheetah_left_floor"])
     with pytest.raises(SystemExit):
         main(["record", "--env", "sb3_fog/HalfCheetahFrames-v0", "--out", str(tmp_path / "x.npz")])
+    # the score picks the episodes: random actions keep the cheetah upright, so none is "undesirable"
+    picking = ["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--frames-key", "frames",
+               "--episodes", "1", "--candidates", "2", "--keep-score", "halfcheetah_not_flipped"]
+    main([*picking, "--keep", "desirable", "--out", str(tmp_path / "upright.npz")])
+    assert len(load_episodes(tmp_path / "upright.npz")) == 1
+    with pytest.raises(SystemExit, match="none of the 2 episodes was undesirable"):
+        main([*picking, "--keep", "undesirable", "--out", str(tmp_path / "flipped.npz")])

@@ -4,9 +4,9 @@ Record "do" and "don't" videos from saved models (or random actions), then train
 network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` score loads::
 
     python -m sb3_fog.dodont record --model runs/fog/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
-        --frames-key frames --episodes 4 --out demos/do.npz
+        --frames-key frames --episodes 4 --keep desirable --keep-score halfcheetah_not_flipped --out demos/do.npz
     python -m sb3_fog.dodont record --model runs/metra/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
-        --frames-key frames --episodes 4 --out demos/dont.npz
+        --frames-key frames --episodes 4 --keep undesirable --keep-score halfcheetah_not_flipped --out demos/dont.npz
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --out demos/instruction.pt
     # DoDont+: relabel the demonstration pairs by a score of the reached frame first
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-score pixel_cheetah_left_floor \\
@@ -25,6 +25,8 @@ import numpy as np
 
 from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations
 from sb3_fog.dodont.instruction import frame_pairs, save_instruction_network, train_instruction_network
+from sb3_fog.experiments.config import ScoreConfig
+from sb3_fog.experiments.registry import build_score
 
 
 def load_episodes(path: str | Path) -> list[np.ndarray]:
@@ -42,30 +44,37 @@ def record(args: argparse.Namespace) -> dict:
 
     if (args.model is None) == (args.skill_dim is None):
         raise SystemExit("give --model (a saved skill model) or --skill-dim (random actions), not both")
+    if (args.keep is None) != (args.keep_score is None):
+        raise SystemExit("--keep and --keep-score go together (a ready state score judges the episodes)")
     model = load_model(args.model) if args.model else None
     skills = model.skill_space if model is not None else None
+    score = build_score(ScoreConfig(name=args.keep_score)) if args.keep_score else None
     env = FoGWrapper(
         gym.make(args.env),
         skills=skills,
         skill_dim=args.skill_dim or 2,
+        score=score,
         state_normalization=getattr(model, "state_normalization", None),
         train_phi=False,
         phi_net_arch=(8,),
     )
     env.set_intrinsic_reward(False)
-    chosen = env.skill_space.evaluation_skills(args.episodes, np.random.default_rng(args.seed))
-    episodes = record_demonstrations(model, env, chosen, seed=args.seed, frames_key=args.frames_key)
+    candidates = args.candidates if args.keep else args.episodes
+    chosen = env.skill_space.evaluation_skills(candidates, np.random.default_rng(args.seed))
+    try:
+        episodes = record_demonstrations(model, env, chosen, seed=args.seed, frames_key=args.frames_key,
+                                         keep=args.keep, max_episodes=args.episodes)
+    except ValueError as error:
+        raise SystemExit(str(error)) from error
     env.close()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out, **{f"episode_{i}": episode for i, episode in enumerate(episodes)}, skills=chosen)
-    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].shape[0])}
+    np.savez_compressed(out, **{f"episode_{i}": episode for i, episode in enumerate(episodes)})
+    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].shape[0]),
+            "candidates": candidates, "keep": args.keep}
 
 
 def train(args: argparse.Namespace) -> dict:
-    from sb3_fog.experiments.config import ScoreConfig
-    from sb3_fog.experiments.registry import build_score
-
     do_episodes, dont_episodes = load_episodes(args.do), load_episodes(args.dont)
     metadata: dict = {"do": str(args.do), "dont": str(args.dont)}
     if args.relabel_score:
@@ -105,6 +114,10 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--env", required=True, help="env id (pixel env, or sb3_fog/HalfCheetahFrames-v0 with --frames-key frames)")
     rec.add_argument("--frames-key", default="state", help="info entry with the frames: state (pixel envs) or frames")
     rec.add_argument("--episodes", type=int, default=4, help="videos to record (DoDont: 4)")
+    rec.add_argument("--keep", choices=("desirable", "undesirable"), default=None,
+                     help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere")
+    rec.add_argument("--keep-score", default=None, help="a ready state score, e.g. halfcheetah_not_flipped")
+    rec.add_argument("--candidates", type=int, default=48, help="skills tried when --keep selects (default 48)")
     rec.add_argument("--seed", type=int, default=0)
     rec.add_argument("--out", required=True, help="the .npz to write")
     tr = commands.add_parser("train", help="train the instruction network on do / don't videos")

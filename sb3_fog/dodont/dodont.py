@@ -46,17 +46,33 @@ def record_demonstrations(
     seed: int = 0,
     deterministic: bool = True,
     frames_key: str = "state",
+    keep: str | None = None,
+    max_episodes: int | None = None,
 ) -> list[np.ndarray]:
     """Roll out ``policy`` (e.g. a trained FoG model; ``None``: random actions) once per skill on a
     FoGWrapper-wrapped env and return each episode's RGB frames ``(T + 1, H, W, 3)``.
 
     DoDont uses 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
-    show it.
+    show it, or let the env's score pick them: with ``keep="desirable"`` only episodes whose every
+    reached state scores > 0.5 are kept (e.g. never flipped), with ``keep="undesirable"`` only those
+    with some state scoring <= 0.5, the first ``max_episodes`` of them.
 
     :param frames_key: the info entry holding the frames: ``"state"`` for pixel envs (their
         observation), ``"frames"`` for :class:`sb3_fog.envs.pixel.StateWithFrames` (state policies).
+    :param keep: ``None`` (every episode), ``"desirable"`` or ``"undesirable"`` (needs a score in the env).
+    :param max_episodes: at most this many episodes are returned.
     """
+    if keep not in (None, "desirable", "undesirable"):
+        raise ValueError(f"keep must be None, 'desirable' or 'undesirable', got {keep!r}")
+    if keep is not None and getattr(env, "score", None) is None:
+        raise ValueError("keep needs an env with a score: FoGWrapper(..., score=...) judges the episodes")
     trajectories = rollout_skills(policy, env, skills, deterministic=deterministic, seed=seed, state_key=frames_key)
+    if keep is not None:
+        wanted = keep == "desirable"
+        trajectories = [t for t in trajectories if bool((t.scores > 0.5).all()) == wanted]
+        if not trajectories:
+            raise ValueError(f"none of the {len(skills)} episodes was {keep}: try more skills or another policy")
+    trajectories = trajectories[:max_episodes]
     frames = [t.states for t in trajectories]
     if frames[0].ndim != 4:
         raise ValueError(f"record_demonstrations needs frames: info[{frames_key!r}] must hold frames (H, W, 3k)")
