@@ -170,48 +170,61 @@ def bar_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
     return Path(path)
 
 
-def evaluation_curves(group: RunGroup, metric: str) -> dict[int, np.ndarray]:
-    """Env steps -> the metric of each seed's periodic evaluation at that step (``region_share`` in %).
+Curves = dict[str, list[dict[int, np.ndarray]]]
 
-    Only steps that every run of the group evaluated are kept, so each point pools the same seeds.
+
+def _evaluation_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
+    path = Path(report["_path"]).parent / "eval" / "evaluations.jsonl"
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+
+
+def evaluation_curves(groups: list[RunGroup]) -> Curves:
+    """Per main metric, per group: env steps -> the metric of each seed's periodic evaluation at that
+    step (``region_share`` in %); only metrics some group has. Each run's file is read once.
+
+    Only steps that every run of a group evaluated are kept, so each point pools the same seeds.
     """
-    scale = 100.0 if metric == "region_share" else 1.0
-    per_run = []
-    for report in group.reports:
-        path = Path(report["_path"]).parent / "eval" / "evaluations.jsonl"
-        rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()] if path.is_file() else []
-        per_run.append({int(row["timesteps"]): float(row[metric]) * scale for row in rows if metric in row})
-    common = set.intersection(*(set(run) for run in per_run)) if per_run else set()
-    return {step: np.array([run[step] for run in per_run]) for step in sorted(common)}
+    rows = [[_evaluation_rows(report) for report in group.reports] for group in groups]
+    curves: Curves = {}
+    for metric in MAIN_METRICS:
+        scale = 100.0 if metric == "region_share" else 1.0
+        per_group = []
+        for group_rows in rows:
+            per_run = [{int(row["timesteps"]): float(row[metric]) * scale for row in run if metric in row} for run in group_rows]
+            common = set.intersection(*(set(run) for run in per_run)) if per_run else set()
+            per_group.append({step: np.array([run[step] for run in per_run]) for step in sorted(common)})
+        if any(per_group):
+            curves[metric] = per_group
+    return curves
 
 
-def curves_table(groups: list[RunGroup]) -> str:
+def curves_table(groups: list[RunGroup], curves: Curves) -> str:
     """Mean ± std over seeds of the main metrics at each periodic evaluation, one row per group and step."""
-    metrics = [m for m in MAIN_METRICS if any(evaluation_curves(g, m) for g in groups)]
-    if not metrics:
+    if not curves:
         return ""
+    metrics = list(curves)
     lines = ["| experiment | method | setting | config | env steps | " + " | ".join(MAIN_METRICS[m] for m in metrics) + " |",
              "|---|---|---|---|---:|" + "---:|" * len(metrics)]
-    for group in groups:
-        curves = {metric: evaluation_curves(group, metric) for metric in metrics}
-        for step in sorted(set().union(*(curve.keys() for curve in curves.values()))):
-            cells = [_mean_std(curves[m][step]) if step in curves[m] else "" for m in metrics]
+    for number, group in enumerate(groups):
+        mine = {metric: curves[metric][number] for metric in metrics}
+        for step in sorted(set().union(*(curve.keys() for curve in mine.values()))):
+            cells = [_mean_std(mine[m][step]) if step in mine[m] else "" for m in metrics]
             lines.append(f"| {group.experiment} | {group.method} | {group.setting} | {group.fingerprint} | {step:,} | "
                          + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def curves_figure(groups: list[RunGroup], path: str | Path) -> Path | None:
+def curves_figure(groups: list[RunGroup], curves: Curves, path: str | Path) -> Path | None:
     """One panel per main metric: each group's mean over seeds against env steps, ± std shaded."""
-    metrics = [m for m in MAIN_METRICS if any(evaluation_curves(g, m) for g in groups)]
-    if not metrics:
+    if not curves:
         return None
-    figure = Figure(figsize=(4.5 * len(metrics), 3.6))
+    figure = Figure(figsize=(4.5 * len(curves), 3.6))
     FigureCanvasAgg(figure)
-    for index, metric in enumerate(metrics):
-        axis = figure.add_subplot(1, len(metrics), index + 1)
-        for number, group in enumerate(groups):
-            curve = evaluation_curves(group, metric)
+    for index, (metric, per_group) in enumerate(curves.items()):
+        axis = figure.add_subplot(1, len(curves), index + 1)
+        for number, (group, curve) in enumerate(zip(groups, per_group)):
             if not curve:
                 continue
             steps = np.array(sorted(curve))
@@ -253,11 +266,11 @@ def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, 
     ]
     if figure_path is not None:
         text += ["", f"![main metrics]({figure_path.name})"]
-    curves = curves_table(groups)
+    curves = evaluation_curves(groups)
     if curves:
-        curves_path = curves_figure(groups, markdown_path.with_name(markdown_path.stem + "_curves.png"))
+        curves_path = curves_figure(groups, curves, markdown_path.with_name(markdown_path.stem + "_curves.png"))
         text += ["", "## During training", "", "Periodic evaluations (`eval/evaluations.jsonl`), mean ± std over the seeds "
-                 "that all evaluated at that step.", "", curves]
+                 "that all evaluated at that step.", "", curves_table(groups, curves)]
         if curves_path is not None:
             text += ["", f"![learning curves]({curves_path.name})"]
     if skipped:
