@@ -116,9 +116,9 @@ class SkillSelection(gym.Wrapper):
         self.skill_policy = skill_policy
         self.every = int(every)
         self.deterministic = deterministic
-        statistics = state_normalization or getattr(skill_policy, "state_normalization", None)
-        self._mean = None if statistics is None else np.asarray(statistics.mean, dtype=np.float32)
-        self._std = None if statistics is None else np.asarray(statistics.std, dtype=np.float32)
+        self.state_normalization: StateStatistics | None = state_normalization or getattr(
+            skill_policy, "state_normalization", None
+        )
         goal_dims = len(env.get_wrapper_attr("goal")) if _has_goal(env) else 0
         low = np.concatenate([env.observation_space.low, np.full(goal_dims, -np.inf)]).astype(np.float32)
         self.observation_space = spaces.Box(
@@ -150,7 +150,8 @@ class SkillSelection(gym.Wrapper):
         skill = self.skill_of(action)
         total, terminated, truncated, info = 0.0, False, False, {}
         for _ in range(self.every):
-            policy_state = self._state if self._mean is None else (self._state - self._mean) / self._std
+            statistics = self.state_normalization
+            policy_state = self._state if statistics is None else statistics.normalize(self._state)
             low_action, _ = self.skill_policy.predict(np.concatenate([policy_state, skill]), deterministic=self.deterministic)
             state, reward, terminated, truncated, info = self.env.step(low_action)
             self._state = np.asarray(state, dtype=np.float32)

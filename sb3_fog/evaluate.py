@@ -108,7 +108,7 @@ def detect_algorithm(path: Path) -> str:
             data = json.loads(archive.read("data")) if "data" in names else {}
     except zipfile.BadZipFile as error:
         raise ValueError(f"{path} is not a saved SB3 model (not a zip file)") from error
-    if any("parametrizations" in key for key in phi_state.get("network", phi_state)):
+    if any("parametrizations" in key for key in phi_state):
         return "lsd"
     return "dodont" if "instruction_coefficient" in data else "fog"
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+from functools import cached_property
 
 import gymnasium as gym
 import numpy as np
@@ -39,6 +40,16 @@ class StateStatistics:
     @property
     def dim(self) -> int:
         return len(self.mean)
+
+    @cached_property
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        # float32, built once: normalize runs on every env step
+        return np.asarray(self.mean, dtype=np.float32), np.asarray(self.std, dtype=np.float32)
+
+    def normalize(self, states: np.ndarray) -> np.ndarray:
+        """``(states - mean) / std`` over the last axis, as float32 (a state or a batch)."""
+        mean, std = self._arrays
+        return (np.asarray(states, dtype=np.float32) - mean) / std
 
 
 #: Per-env statistics (see the module docstring for how they were computed).

@@ -101,10 +101,10 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     else:
         skills = make_skill_space(1)
     base = _make_base(config)
-    normalization = env.state_normalization if config.method in SKILL_METHODS else None
+    # validation allows state_normalization for skill methods only
     wrapped: gym.Env = FoGWrapper(
         base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
-        state_normalization=normalization, **_UNUSED_PHI,
+        state_normalization=env.state_normalization, **_UNUSED_PHI,
     )
     if config.method not in SKILL_METHODS:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)

@@ -46,12 +46,7 @@ class StateNormalization(gym.Wrapper, gym.utils.RecordConstructorArgs):
             raise ValueError(f"the statistics have {statistics.dim} dims but the states have {state_shape[0]}")
         self.statistics = statistics
         self._state_dim = state_shape[0]
-        self._mean = np.asarray(statistics.mean, dtype=np.float32)
-        self._std = np.asarray(statistics.std, dtype=np.float32)
-        low, high = space.low.copy(), space.high.copy()
-        low[: self._state_dim] = (low[: self._state_dim] - self._mean) / self._std
-        high[: self._state_dim] = (high[: self._state_dim] - self._mean) / self._std
-        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.observation_space = spaces.Box(low=self.normalize(space.low), high=self.normalize(space.high), dtype=np.float32)
 
     @property
     def state_normalization(self) -> StateStatistics:
@@ -60,7 +55,7 @@ class StateNormalization(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def normalize(self, observation: np.ndarray) -> np.ndarray:
         """``[s, z]`` -> ``[(s - mean) / std, z]`` (also for a batch of observations)."""
         observation = np.array(observation, dtype=np.float32)
-        observation[..., : self._state_dim] = (observation[..., : self._state_dim] - self._mean) / self._std
+        observation[..., : self._state_dim] = self.statistics.normalize(observation[..., : self._state_dim])
         return observation
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
