@@ -42,8 +42,7 @@ class PeriodicEvaluation(BaseCallback):
         self.method, self.seed, self.every, self.started = method, seed, every_epochs * EPOCH, started
         self.normalization = normalization
         self.env = FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=halfcheetah_not_flipped(),
-                              state_normalization=normalization)
-        self.env.set_intrinsic_reward(False)
+                              state_normalization=normalization, intrinsic_reward=False)
 
     def _on_step(self) -> bool:
         if self.num_timesteps % self.every == 0:

@@ -212,10 +212,9 @@ def evaluate_saved_model(
     base = gym.make(spec, **make_kwargs)
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
     env = FoGWrapper(
-        base, skills=skill_space, score=SCORES[score]() if score else None,
-        state_normalization=statistics, train_phi=False, phi_net_arch=(8,),
+        base, skills=skill_space, score=SCORES[score]() if score else None, state_normalization=statistics,
+        intrinsic_reward=False,  # rollouts ignore rewards
     )
-    env.set_intrinsic_reward(False)  # rollouts ignore rewards
     if skill_free:
         env = SkillFreeObservation(env, base.observation_space)
     if model.observation_space.shape != env.observation_space.shape:

@@ -271,10 +271,8 @@ def _skill_env(env: gym.Env, skill_space: SkillSpace) -> gym.Env:
     try:
         env.get_wrapper_attr("set_skill")
     except AttributeError:
-        # The reward is not needed for a video: no phi training, no reward computation.
-        env = FoGWrapper(env, skills=skill_space, train_phi=False, phi_net_arch=(8,))
-    else:
-        if env.get_wrapper_attr("skill_space") != skill_space:
-            raise ValueError(f"the env's skills {env.get_wrapper_attr('skill_space')} differ from {skill_space}")
-    env.get_wrapper_attr("set_intrinsic_reward")(False)
+        return FoGWrapper(env, skills=skill_space, intrinsic_reward=False)  # a video needs no reward
+    if env.get_wrapper_attr("skill_space") != skill_space:
+        raise ValueError(f"the env's skills {env.get_wrapper_attr('skill_space')} differ from {skill_space}")
+    env.get_wrapper_attr("set_intrinsic_reward")(False)  # a video needs no reward
     return env

@@ -46,3 +46,27 @@ def test_set_skill_reaches_the_skill_observation():
     env.set_skill(np.eye(3)[1])
     assert env.reset()[0][2:].tolist() == [0.0, 1.0, 0.0]
     assert env.skill_space.dim == 3 and env.state_dim == 2
+
+
+def test_without_intrinsic_reward_gives_the_training_observation_and_no_reward():
+    def make(constructor, **kwargs):
+        return constructor(gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2, score=halfcheetah_not_flipped(),
+                           state_normalization="preset", **kwargs)
+
+    trained = make(FoGWrapper, phi_net_arch=(16,))
+    rollout = make(FoGWrapper, intrinsic_reward=False)
+    skill = np.array([0.6, 0.8])
+    trained.set_skill(skill)
+    rollout.set_skill(skill)
+    obs_a, _ = trained.reset(seed=3)
+    obs_b, _ = rollout.reset(seed=3)
+    np.testing.assert_array_equal(obs_a, obs_b)  # normalised state, then the skill
+    action = np.full(6, 0.5, dtype=np.float32)
+    step_a, reward_a, *_, info_a = trained.step(action)
+    step_b, reward_b, *_, info_b = rollout.step(action)
+    np.testing.assert_array_equal(step_a, step_b)
+    np.testing.assert_array_equal(info_a["state"], info_b["state"])
+    assert info_b["score"] == info_a["score"] == 1.0
+    assert reward_a != 0.0 and reward_b == 0.0 and not rollout.train_phi and rollout.memory is None
+    assert rollout.state_normalization == trained.state_normalization is not None
+    assert sum(p.numel() for p in rollout.phi.parameters()) < sum(p.numel() for p in trained.phi.parameters())

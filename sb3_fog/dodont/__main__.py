@@ -55,10 +55,8 @@ def record(args: argparse.Namespace) -> dict:
         skill_dim=args.skill_dim or 2,
         score=score,
         state_normalization=getattr(model, "state_normalization", None),
-        train_phi=False,
-        phi_net_arch=(8,),
+        intrinsic_reward=False,
     )
-    env.set_intrinsic_reward(False)
     candidates = args.candidates if args.keep else args.episodes
     chosen = env.skill_space.evaluation_skills(candidates, np.random.default_rng(args.seed))
     try:

@@ -35,9 +35,6 @@ __all__ = [
     "load_model",
 ]
 
-# FoG, METRA and LSD relabel every reward with their own phi: the wrapper's phi is never trained or
-# read, so it is kept tiny.
-_UNUSED_PHI = {"train_phi": False, "phi_net_arch": (8,)}
 
 
 def _make_base(config: ExperimentConfig) -> gym.Env:
@@ -56,7 +53,8 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             score_every=env.score_every,
             score_key=env.score_key,
             state_normalization=env.state_normalization,
-            **{**_UNUSED_PHI, **env.wrapper_kwargs},
+            # FoG, METRA, LSD and DoDont relabel every reward with their own phi
+            **{"intrinsic_reward": False, **env.wrapper_kwargs},
         )
 
     return make
@@ -84,7 +82,7 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
     vec_env_cls = SubprocVecEnv if env.vec_env == "subproc" else DummyVecEnv
     venv = make_vec_env(factory, n_envs=env.n_envs, seed=seed, vec_env_cls=vec_env_cls)
     if env.vec_scoring and score is not None:
-        venv = VecStateScoring(venv, score, score_every=env.score_every, score_key=env.score_key or "state")
+        venv = VecStateScoring(venv, score, score_every=env.score_every, score_key=env.score_key)
     return venv
 
 
@@ -104,7 +102,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     # validation allows state_normalization for skill methods only
     wrapped: gym.Env = FoGWrapper(
         base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
-        state_normalization=env.state_normalization, **_UNUSED_PHI,
+        state_normalization=env.state_normalization, intrinsic_reward=False,
     )
     if config.method not in SKILL_METHODS:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)

@@ -16,6 +16,9 @@ from sb3_fog.wrappers.skill_reward import SkillReward
 from sb3_fog.wrappers.state_normalization import StateNormalization
 from sb3_fog.wrappers.state_scoring import StateScoring
 
+#: Hidden widths of the default phi of a wrapper without intrinsic reward: it is never trained or read.
+PLACEHOLDER_PHI_ARCH = (8,)
+
 
 class FoGWrapper(SkillReward):
     """Turns any Gymnasium env with a flat Box observation (or uint8 frames) into a FoG skill-discovery env.
@@ -52,8 +55,12 @@ class FoGWrapper(SkillReward):
         a :class:`~sb3_fog.envs.statistics.StateStatistics`, or ``None`` (raw states). Scores and
         metrics always read the raw state.
     :param skills: a ready skill space (overrides ``skill_dim`` and ``discrete``).
+    :param intrinsic_reward: compute FoG's reward. ``False``: the reward is 0 and phi is neither
+        trained nor read (its default is a tiny placeholder), for rollouts of a trained policy
+        (evaluation, videos, demonstrations) and for :class:`sb3_fog.FoG` / ``METRA``, which
+        relabel rewards with their own phi. Observations and ``info`` are the same either way.
     :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
-    :param train_phi: train phi online (the stock-SAC path).
+    :param train_phi: train phi online (the stock-SAC path); off without ``intrinsic_reward``.
     :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
     :param phi_learning_rate: Adam learning rate of the default phi and lambda.
     :param phi_batch_size: minibatch size of online phi steps.
@@ -75,6 +82,7 @@ class FoGWrapper(SkillReward):
         score_key: str | None = None,
         state_normalization: str | StateStatistics | None = None,
         skills: SkillSpace | None = None,
+        intrinsic_reward: bool = True,
         phi: MetraPhi | None = None,
         train_phi: bool = True,
         phi_net_arch: Sequence[int] = (256, 256),
@@ -98,11 +106,12 @@ class FoGWrapper(SkillReward):
             inner = StateNormalization(inner, _statistics(env, state_normalization))
         if phi is None:
             state_shape = inner.get_wrapper_attr("state_shape")
-            phi = MetraPhi(state_shape, skills.dim, net_arch=phi_net_arch, learning_rate=phi_learning_rate).to(device)
+            net_arch = phi_net_arch if intrinsic_reward else PLACEHOLDER_PHI_ARCH
+            phi = MetraPhi(state_shape, skills.dim, net_arch=net_arch, learning_rate=phi_learning_rate).to(device)
         super().__init__(
             inner,
             phi,
-            train_phi=train_phi,
+            train_phi=train_phi and intrinsic_reward,
             phi_batch_size=phi_batch_size,
             phi_buffer_size=phi_buffer_size,
             phi_learning_starts=phi_learning_starts,
@@ -110,6 +119,7 @@ class FoGWrapper(SkillReward):
             seed=seed,
         )
         self.score = score
+        self.set_intrinsic_reward(intrinsic_reward)
 
     @property
     def state_normalization(self) -> StateStatistics | None:

@@ -37,13 +37,16 @@ class VecStateScoring(VecEnvWrapper):
     :param venv: a VecEnv of FoGWrapper-wrapped envs (built without a score of their own).
     :param score: the score.
     :param score_every: N, the stride between scored states of one env.
-    :param score_key: the info entry that is scored (``"state"``: the raw observation; e.g.
-        ``"frames"`` for camera frames beside a state observation).
+    :param score_key: score ``info[score_key]`` instead of the raw observation (e.g. ``"frames"``
+        for camera frames beside a state observation); ``None``: the raw observation, as in
+        :class:`~sb3_fog.wrappers.StateScoring`.
     """
 
-    def __init__(self, venv: VecEnv, score: Score, score_every: int = 1, score_key: str = "state") -> None:
+    def __init__(self, venv: VecEnv, score: Score, score_every: int = 1, score_key: str | None = None) -> None:
         super().__init__(venv)
         self.score_key = score_key
+        # SkillObservation puts the raw observation in info["state"]: the batch is read from info.
+        self._info_key = "state" if score_key is None else score_key
         self.score_every = checked_stride(score, score_every)
         self.score = score
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
@@ -58,11 +61,11 @@ class VecStateScoring(VecEnvWrapper):
         due = np.flatnonzero(self._steps % self.score_every == 0)
         if len(due):
             try:
-                states = np.stack([infos[i][self.score_key] for i in due])
+                states = np.stack([infos[i][self._info_key] for i in due])
             except KeyError as error:
                 raise KeyError(
-                    f"VecStateScoring reads info[{self.score_key!r}]: wrap each env in sb3_fog.FoGWrapper"
-                    + ("" if self.score_key == "state" else f" around an env that puts {self.score_key!r} in info")
+                    f"VecStateScoring reads info[{self._info_key!r}]: wrap each env in sb3_fog.FoGWrapper"
+                    + ("" if self.score_key is None else f" around an env that puts {self.score_key!r} in info")
                 ) from error
             self._held[due] = checked_scores(self.score, states)
         for i, info in enumerate(infos):
