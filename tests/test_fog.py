@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import torch as th
 from conftest import tiny_fog
+from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
 from sb3_fog import METRA, FoG, FoGWrapper
@@ -48,6 +49,20 @@ def test_fog_learns_and_logs_dual_statistics(tmp_path):
     # FoG switched the wrapper's own reward off: it relabels instead
     assert env.intrinsic_reward is False
     assert np.all(model.replay_buffer.rewards[:800] == 0.0)
+
+
+def test_parallel_envs_collect_one_trajectory_each_with_their_own_skills():
+    # METRA's 8 trajectories per epoch as 8 envs stepped together: train_freq counts steps per env.
+    venv = make_vec_env(north_env, n_envs=4, seed=0)
+    model = tiny_fog(venv, train_freq=(50, "step"), learning_starts=200)
+    model.learn(400)
+    assert model.num_timesteps == 400 and model.replay_buffer.pos == 100  # 100 rows of 4 envs
+    buffer = model.replay_buffer
+    skills = buffer.observations[:100, :, 2:]  # (steps, envs, skill)
+    first_steps = skills[[0, 50]]  # each env's skill of its first and second trajectory
+    assert len({tuple(np.round(z, 6)) for z in first_steps.reshape(-1, 2)}) == 8
+    assert np.allclose(skills[:50], skills[:1]) and np.allclose(skills[50:], skills[50:51])
+    np.testing.assert_array_equal(buffer.scores[:100], (buffer.next_observations[:100, :, 1] > 0).astype(np.float32))
 
 
 def test_relabelling_uses_current_phi_and_stored_scores():
