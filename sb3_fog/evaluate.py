@@ -41,7 +41,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_fog.dodont import DoDont
 from sb3_fog.envs import StateLayout, layout_of
-from sb3_fog.envs.statistics import preset_statistics
+from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
@@ -135,6 +135,26 @@ def load_model(path: str | Path, algo: str | None = None) -> BaseAlgorithm:
         raise ValueError(f"could not load {path} as {algo}: is --algo right? ({type(error).__name__}: {error})") from error
 
 
+def model_state_statistics(
+    model: BaseAlgorithm, env_id: str, state_normalization: str | None = None
+) -> StateStatistics | None:
+    """The fixed statistics a model's states were normalised with in training (``None``: raw states).
+
+    Models saved by this version of sb3_fog carry them. For older files ``state_normalization=
+    "preset"`` says that the model saw ``env_id``'s preset statistics; a model whose own statistics
+    are others is an error, not a silent override.
+    """
+    if state_normalization not in (None, "preset"):
+        raise ValueError(f"state_normalization must be 'preset' or None, got {state_normalization!r}")
+    statistics = getattr(model, "state_normalization", None)
+    if state_normalization == "preset":
+        preset = preset_statistics(env_id)
+        if statistics is not None and statistics != preset:
+            raise ValueError(f"the model was trained with other state statistics than {env_id}'s preset")
+        statistics = preset
+    return statistics
+
+
 def resolve_skill_space(model: BaseAlgorithm, skill_dim: int | None, discrete: bool) -> SkillSpace:
     """The model's skill space (FoG / METRA), checked against ``skill_dim`` / ``discrete`` if given."""
     model_skills: SkillSpace | None = getattr(model, "skill_space", None)
@@ -195,16 +215,9 @@ def evaluate_saved_model(
         raise ValueError(f"video_format must be 'mp4' or 'gif', got {video_format!r}")
     if score is not None and score not in SCORES:
         raise ValueError(f"unknown score {score!r}; choose one of {sorted(SCORES)}")
-    if state_normalization not in (None, "preset"):
-        raise ValueError(f"state_normalization must be 'preset' or None, got {state_normalization!r}")
     spec = registered_spec(env_id)
     model = load_model(model_path, algo)
-    statistics = getattr(model, "state_normalization", None)
-    if state_normalization == "preset":
-        preset = preset_statistics(env_id)
-        if statistics is not None and statistics != preset:
-            raise ValueError(f"{model_path} was trained with other state statistics than {env_id}'s preset")
-        statistics = preset
+    statistics = model_state_statistics(model, env_id, state_normalization)
     skill_free = isinstance(model, FRSAC)  # one policy, no skill: roll it out under a 1-D dummy skill
     skill_space = make_skill_space(1) if skill_free else resolve_skill_space(model, skill_dim, discrete)
 

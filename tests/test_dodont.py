@@ -151,3 +151,31 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
     assert len(load_episodes(tmp_path / "upright.npz")) == 1
     with pytest.raises(SystemExit, match="none of the 2 episodes was undesirable"):
         main([*picking, "--keep", "undesirable", "--out", str(tmp_path / "flipped.npz")])
+
+
+def test_record_feeds_an_old_model_the_preset_statistics_it_trained_on(tmp_path):
+    # Files saved before models stored their statistics say so with --state-normalization preset.
+    from conftest import tiny_fog
+
+    from sb3_fog.dodont.__main__ import load_episodes, main
+    from sb3_fog.envs.statistics import StateStatistics
+
+    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,))
+    model = tiny_fog(env)
+    model.learn(160)
+    model.save(tmp_path / "raw.zip")
+    record = ["record", "--model", str(tmp_path / "raw.zip"), "--env", "sb3_fog/HalfCheetahFrames-v0",
+              "--frames-key", "frames", "--episodes", "1"]
+    main([*record, "--out", str(tmp_path / "raw.npz")])
+    main([*record, "--state-normalization", "preset", "--out", str(tmp_path / "preset.npz")])
+    raw, preset = load_episodes(tmp_path / "raw.npz")[0], load_episodes(tmp_path / "preset.npz")[0]
+    np.testing.assert_array_equal(raw[0], preset[0])  # same reset, then the policy sees other states
+    assert not np.array_equal(raw, preset)
+    model.state_normalization = StateStatistics(mean=(0.0,) * 18, std=(2.0,) * 18)
+    model.save(tmp_path / "other.zip")
+    with pytest.raises(SystemExit, match="other state statistics than sb3_fog/HalfCheetahFrames-v0's preset"):
+        main([*record[:2], str(tmp_path / "other.zip"), *record[3:], "--state-normalization", "preset",
+              "--out", str(tmp_path / "x.npz")])
+    with pytest.raises(SystemExit, match="random actions need none"):
+        main(["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--state-normalization", "preset",
+              "--out", str(tmp_path / "x.npz")])

@@ -40,13 +40,19 @@ def load_episodes(path: str | Path) -> list[np.ndarray]:
 
 def record(args: argparse.Namespace) -> dict:
     from sb3_fog import FoGWrapper
-    from sb3_fog.evaluate import load_model
+    from sb3_fog.evaluate import load_model, model_state_statistics
 
     if (args.model is None) == (args.skill_dim is None):
         raise SystemExit("give --model (a saved skill model) or --skill-dim (random actions), not both")
     if (args.keep is None) != (args.keep_score is None):
         raise SystemExit("--keep and --keep-score go together (a ready state score judges the episodes)")
+    if args.state_normalization and args.model is None:
+        raise SystemExit("--state-normalization describes a --model's training; random actions need none")
     model = load_model(args.model) if args.model else None
+    try:
+        statistics = model_state_statistics(model, args.env, args.state_normalization) if model is not None else None
+    except ValueError as error:
+        raise SystemExit(f"{args.model}: {error}") from error
     skills = model.skill_space if model is not None else None
     score = build_score(ScoreConfig(name=args.keep_score)) if args.keep_score else None
     env = FoGWrapper(
@@ -54,7 +60,7 @@ def record(args: argparse.Namespace) -> dict:
         skills=skills,
         skill_dim=args.skill_dim or 2,
         score=score,
-        state_normalization=getattr(model, "state_normalization", None),
+        state_normalization=statistics,
         intrinsic_reward=False,
     )
     candidates = args.candidates if args.keep else args.episodes
@@ -116,6 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere")
     rec.add_argument("--keep-score", default=None, help="a ready state score, e.g. halfcheetah_not_flipped")
     rec.add_argument("--candidates", type=int, default=48, help="skills tried when --keep selects (default 48)")
+    rec.add_argument("--state-normalization", choices=("preset",), default=None,
+                     help="the model saw the env's preset-normalised states (only for files that do not store their statistics)")
     rec.add_argument("--seed", type=int, default=0)
     rec.add_argument("--out", required=True, help="the .npz to write")
     tr = commands.add_parser("train", help="train the instruction network on do / don't videos")
