@@ -14,6 +14,7 @@ from sb3_fog.dodont import (
     random_shift,
     record_demonstrations,
     relabel_demonstrations,
+    relabel_pairs,
     train_instruction_network,
 )
 from sb3_fog.scores import StateScore
@@ -91,7 +92,17 @@ def test_dodont_uses_the_instruction_score_in_the_reward(trained, tmp_path):
 def test_demonstrations_are_recorded_from_a_policy():
     env = FoGWrapper(MovingSquare(episode_length=5), skill_dim=2)
     videos = record_demonstrations(None, env, np.array([[1.0, 0.0], [0.0, 1.0]]))
-    assert len(videos) == 2 and videos[0].shape == (6, 64, 64, 3)
+    assert len(videos) == 2 and videos[0].frames.shape == (6, 64, 64, 3)
+    assert videos[0].scores.tolist() == [1.0] * 5  # no score in the env: every reached state counts as fine
+
+
+def test_relabelling_by_given_verdicts_moves_exactly_those_pairs():
+    do_pairs, dont_pairs = np.arange(4)[:, None], np.arange(10, 13)[:, None]
+    result = relabel_pairs(do_pairs, dont_pairs, do_ok=[True, False, True, True], dont_bad=[False, True, False])
+    assert result.do_pairs[:, 0].tolist() == [0, 2, 3, 11] and result.dont_pairs[:, 0].tolist() == [1, 10, 12]
+    assert (result.moved_to_dont, result.moved_to_do) == (1, 1) and result.accuracy == pytest.approx(5 / 7)
+    with pytest.raises(ValueError, match="one verdict per pair"):
+        relabel_pairs(do_pairs, dont_pairs, do_ok=[True], dont_bad=[False, True, False])
 
 
 def test_state_policy_with_a_frame_classifier_through_a_config(tmp_path):
@@ -149,6 +160,16 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
                "--episodes", "1", "--candidates", "2", "--keep-score", "halfcheetah_not_flipped"]
     main([*picking, "--keep", "desirable", "--out", str(tmp_path / "upright.npz")])
     assert len(load_episodes(tmp_path / "upright.npz")) == 1
+    # the picking score's verdict on every reached state is stored, for DoDont+ without CLIP
+    assert load_episodes(tmp_path / "upright.npz", "scores")[0].tolist() == [1.0] * 200
+    upright = ["train", "--do", str(tmp_path / "upright.npz"), "--dont", str(tmp_path / "upright.npz"),
+               "--relabel-recorded", "--out", str(tmp_path / "plus.pt")]
+    with pytest.raises(SystemExit, match=r"by the scores stored by record left 400 'do' and 0 'don't' pairs \(moved 200 to 'do'"):
+        main(upright)
+    with pytest.raises(SystemExit, match="no scores arrays.*record with --keep-score"):
+        main([*arguments, "--relabel-recorded"])
+    with pytest.raises(SystemExit, match="not both"):
+        main([*upright, "--relabel-score", "pixel_cheetah_left_floor"])
     with pytest.raises(SystemExit, match="none of the 2 episodes was undesirable"):
         main([*picking, "--keep", "undesirable", "--out", str(tmp_path / "flipped.npz")])
 

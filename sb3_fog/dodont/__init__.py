@@ -1,6 +1,13 @@
 """DoDont and DoDont+ (the paper's demonstration-guided baselines)."""
 
-from sb3_fog.dodont.dodont import DoDont, Relabelled, record_demonstrations, relabel_demonstrations
+from sb3_fog.dodont.dodont import (
+    Demonstration,
+    DoDont,
+    Relabelled,
+    record_demonstrations,
+    relabel_demonstrations,
+    relabel_pairs,
+)
 from sb3_fog.dodont.instruction import (
     InstructionNetwork,
     InstructionScore,
@@ -15,6 +22,7 @@ from sb3_fog.dodont.instruction import (
 )
 
 __all__ = [
+    "Demonstration",
     "DoDont",
     "InstructionNetwork",
     "InstructionScore",
@@ -27,6 +35,7 @@ __all__ = [
     "random_shift",
     "record_demonstrations",
     "relabel_demonstrations",
+    "relabel_pairs",
     "save_instruction_network",
     "train_instruction_network",
 ]

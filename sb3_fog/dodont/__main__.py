@@ -11,6 +11,8 @@ network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` sco
     # DoDont+: relabel the demonstration pairs by a score of the reached frame first
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-score pixel_cheetah_left_floor \\
         --out demos/instruction_plus.pt
+    # ... or by the state score that picked the episodes (stored by record --keep-score)
+    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-recorded --out demos/instruction_plus.pt
 """
 
 from __future__ import annotations
@@ -23,18 +25,19 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations
+from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations, relabel_pairs
 from sb3_fog.dodont.instruction import frame_pairs, save_instruction_network, train_instruction_network
 from sb3_fog.experiments.config import ScoreConfig
 from sb3_fog.experiments.registry import build_score
 
 
-def load_episodes(path: str | Path) -> list[np.ndarray]:
-    """The episodes of a demonstration file written by ``record`` (frames ``(T + 1, H, W, 3)`` each)."""
+def load_episodes(path: str | Path, prefix: str = "episode") -> list[np.ndarray]:
+    """The episodes of a demonstration file written by ``record``: frames ``(T + 1, H, W, 3)`` each
+    (``prefix="scores"``: the recording score of each reached state, ``(T,)`` each)."""
     with np.load(path) as archive:
-        names = sorted((name for name in archive.files if name.startswith("episode_")), key=lambda n: int(n.split("_")[1]))
+        names = sorted((name for name in archive.files if name.startswith(f"{prefix}_")), key=lambda n: int(n.split("_")[1]))
         if not names:
-            raise ValueError(f"{path} holds no episodes (expected arrays episode_0, episode_1, ...)")
+            raise ValueError(f"{path} holds no {prefix} arrays ({prefix}_0, {prefix}_1, ...)")
         return [archive[name] for name in names]
 
 
@@ -73,26 +76,40 @@ def record(args: argparse.Namespace) -> dict:
     env.close()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out, **{f"episode_{i}": episode for i, episode in enumerate(episodes)})
-    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].shape[0]),
-            "candidates": candidates, "keep": args.keep}
+    arrays = {f"episode_{i}": episode.frames for i, episode in enumerate(episodes)}
+    if score is not None:  # the judge's verdict on every reached state, for DoDont+ (train --relabel-recorded)
+        arrays.update({f"scores_{i}": episode.scores for i, episode in enumerate(episodes)})
+    np.savez_compressed(out, **arrays)
+    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].frames.shape[0]),
+            "candidates": candidates, "keep": args.keep, "scores": args.keep_score}
 
 
 def train(args: argparse.Namespace) -> dict:
     do_episodes, dont_episodes = load_episodes(args.do), load_episodes(args.dont)
     metadata: dict = {"do": str(args.do), "dont": str(args.dont)}
-    if args.relabel_score:
-        score = build_score(ScoreConfig(name=args.relabel_score))
-        relabelled = relabel_demonstrations(do_episodes, dont_episodes, score)
+    if args.relabel_score and args.relabel_recorded:
+        raise SystemExit("relabel by --relabel-score or by --relabel-recorded, not both")
+    if args.relabel_score or args.relabel_recorded:
+        if args.relabel_score:
+            judge = args.relabel_score
+            relabelled = relabel_demonstrations(do_episodes, dont_episodes, build_score(ScoreConfig(name=judge)))
+        else:
+            judge = "the scores stored by record"
+            try:
+                do_scores, dont_scores = load_episodes(args.do, "scores"), load_episodes(args.dont, "scores")
+            except ValueError as error:
+                raise SystemExit(f"{error}: record with --keep-score to store them") from error
+            relabelled = relabel_pairs(frame_pairs(do_episodes), frame_pairs(dont_episodes),
+                                       np.concatenate(do_scores) > 0.5, np.concatenate(dont_scores) > 0.5)
         do_pairs, dont_pairs = relabelled.do_pairs, relabelled.dont_pairs
         if len(do_pairs) == 0 or len(dont_pairs) == 0:
             raise SystemExit(
-                f"relabelling by {args.relabel_score} left {len(do_pairs)} 'do' and {len(dont_pairs)} 'don't' pairs "
+                f"relabelling by {judge} left {len(do_pairs)} 'do' and {len(dont_pairs)} 'don't' pairs "
                 f"(moved {relabelled.moved_to_do} to 'do', {relabelled.moved_to_dont} to 'don't'; agreement "
                 f"{relabelled.accuracy:.1%}): the score sees no difference between the videos"
             )
         metadata["relabelling"] = {
-            "score": args.relabel_score,
+            "score": args.relabel_score or "recorded",
             "accuracy": relabelled.accuracy,
             "moved_to_dont": relabelled.moved_to_dont,
             "moved_to_do": relabelled.moved_to_do,
@@ -130,6 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--do", required=True, help="the 'do' demonstrations (.npz from record)")
     tr.add_argument("--dont", required=True, help="the 'don't' demonstrations (.npz from record)")
     tr.add_argument("--relabel-score", default=None, help="DoDont+: relabel pairs by this ready score of the reached frame")
+    tr.add_argument("--relabel-recorded", action="store_true",
+                    help="DoDont+ with the state scores that record --keep-score stored as the judge (CLIP's stand-in)")
     tr.add_argument("--target-accuracy", type=float, default=0.97)
     tr.add_argument("--batch-size", type=int, default=1024)
     tr.add_argument("--max-steps", type=int, default=5000)

@@ -39,6 +39,14 @@ class DoDont(FoG):
         return self.instruction_coefficient * batch.scores.squeeze(-1)
 
 
+@dataclass
+class Demonstration:
+    """One recorded episode: its RGB frames and the env's score of each reached state."""
+
+    frames: np.ndarray  #: ``(T + 1, H, W, 3)`` uint8, the start included
+    scores: np.ndarray  #: ``(T,)``: the score of the state reached at each step (1 without a score)
+
+
 def record_demonstrations(
     policy: Predictor | None,
     env: gym.Env,
@@ -48,9 +56,9 @@ def record_demonstrations(
     frames_key: str = "state",
     keep: str | None = None,
     max_episodes: int | None = None,
-) -> list[np.ndarray]:
+) -> list[Demonstration]:
     """Roll out ``policy`` (e.g. a trained FoG model; ``None``: random actions) once per skill on a
-    FoGWrapper-wrapped env and return each episode's RGB frames ``(T + 1, H, W, 3)``.
+    FoGWrapper-wrapped env and return each episode's RGB frames ``(T + 1, H, W, 3)`` and scores.
 
     DoDont uses 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
     show it, or let the env's score pick them: with ``keep="desirable"`` only episodes whose every
@@ -73,10 +81,9 @@ def record_demonstrations(
         if not trajectories:
             raise ValueError(f"none of the {len(skills)} episodes was {keep}: try more skills or another policy")
     trajectories = trajectories[:max_episodes]
-    frames = [t.states for t in trajectories]
-    if frames[0].ndim != 4:
+    if trajectories[0].states.ndim != 4:
         raise ValueError(f"record_demonstrations needs frames: info[{frames_key!r}] must hold frames (H, W, 3k)")
-    return [episode[..., -3:] for episode in frames]
+    return [Demonstration(t.states[..., -3:], np.asarray(t.scores, dtype=np.float32)) for t in trajectories]
 
 
 @dataclass
@@ -104,7 +111,19 @@ def relabel_demonstrations(
         reached = np.ascontiguousarray(pairs[:, 3:].transpose(0, 2, 3, 1))  # s' channels last
         return checked_scores(score, reached) > 0.5
 
-    do_ok, dont_bad = desirable(do_pairs), desirable(dont_pairs)
+    return relabel_pairs(do_pairs, dont_pairs, desirable(do_pairs), desirable(dont_pairs))
+
+
+def relabel_pairs(do_pairs: np.ndarray, dont_pairs: np.ndarray, do_ok: np.ndarray, dont_bad: np.ndarray) -> Relabelled:
+    """DoDont+'s relabelling with the judge's verdicts given: ``do_ok[i]`` / ``dont_bad[i]`` say that
+    pair ``i`` of the "do" / "don't" videos reaches a desirable state (e.g. the scores stored by
+    ``python -m sb3_fog.dodont record``, where a state score stands in for CLIP)."""
+    do_ok, dont_bad = np.asarray(do_ok, dtype=bool), np.asarray(dont_bad, dtype=bool)
+    if do_ok.shape != (len(do_pairs),) or dont_bad.shape != (len(dont_pairs),):
+        raise ValueError(
+            f"need one verdict per pair: {len(do_pairs)} 'do' and {len(dont_pairs)} 'don't' pairs, "
+            f"got {do_ok.shape} and {dont_bad.shape}"
+        )
     agreement = (do_ok.sum() + (~dont_bad).sum()) / (len(do_pairs) + len(dont_pairs))
     return Relabelled(
         do_pairs=np.concatenate([do_pairs[do_ok], dont_pairs[dont_bad]]),
