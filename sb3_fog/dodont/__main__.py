@@ -118,7 +118,7 @@ def train(args: argparse.Namespace) -> dict:
         do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
     network, report = train_instruction_network(
         do_pairs, dont_pairs, target_accuracy=args.target_accuracy, batch_size=args.batch_size,
-        max_steps=args.max_steps, device=args.device, seed=args.seed,
+        max_steps=args.max_steps, device=args.device, seed=args.seed, progress_bar=not args.no_progress,
     )
     save_instruction_network(network, args.out, report, **metadata)
     return {"out": str(args.out), "steps": report.steps, "accuracy": report.accuracy,
@@ -154,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--max-steps", type=int, default=5000)
     tr.add_argument("--device", default="cpu")
     tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.add_argument("--out", required=True, help="the .pt to write")
     return parser
 

@@ -21,6 +21,7 @@ import numpy as np
 import torch as th
 from torch import nn
 from torch.nn import functional as F
+from tqdm.auto import tqdm
 
 from sb3_fog.networks import MetraCNN
 from sb3_fog.scores.base import Score
@@ -103,6 +104,7 @@ def train_instruction_network(
     hidden: int = 1024,
     device: str = "cpu",
     seed: int = 0,
+    progress_bar: bool = False,
 ) -> tuple[InstructionNetwork, TrainingReport]:
     """Train the instruction network on do (label 1) and don't (label 0) frame pairs.
 
@@ -116,6 +118,8 @@ def train_instruction_network(
     :param hidden: width of the hidden linear layers.
     :param device: torch device.
     :param seed: seed of initialisation, batches and augmentation.
+    :param progress_bar: show steps, loss and the last accuracy check (tqdm); a CPU run at batch
+        1024 takes seconds per step.
     """
     if len(do_pairs) == 0 or len(dont_pairs) == 0:
         raise ValueError("need frame pairs of both 'do' and 'don't' demonstrations")
@@ -127,7 +131,8 @@ def train_instruction_network(
     labels = np.concatenate([np.ones(len(do_pairs)), np.zeros(len(dont_pairs))]).astype(np.float32)
     report = TrainingReport(steps=0, accuracy=0.0, reached_target=False)
     half = batch_size // 2
-    for step in range(1, max_steps + 1):
+    steps = tqdm(range(1, max_steps + 1), desc="instruction network", disable=not progress_bar, leave=False)
+    for step in steps:
         index = np.concatenate([rng.integers(len(do_pairs), size=half), len(do_pairs) + rng.integers(len(dont_pairs), size=half)])
         batch = random_shift(th.as_tensor(pairs[index], device=device).float()) / 255.0
         probabilities = network(batch).clamp(1e-6, 1 - 1e-6)
@@ -139,6 +144,7 @@ def train_instruction_network(
         report.steps = step
         if step % check_every == 0 or step == max_steps:
             report.accuracy = pair_accuracy(network, pairs, labels)
+            steps.set_postfix(loss=f"{report.losses[-1]:.3f}", accuracy=f"{report.accuracy:.3f}")
             if report.accuracy >= target_accuracy:
                 report.reached_target = True
                 break
