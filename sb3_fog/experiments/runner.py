@@ -214,7 +214,8 @@ def _final_report(
         evaluation,
         layout,
         path=out / "skills.png",
-        title=f"{config.name} ({config.method}, seed {config.seed}), {model.num_timesteps:,} steps: "
+        # two lines: the summary alone fills the axes' width
+        title=f"{config.name} ({config.method}, seed {config.seed}), {model.num_timesteps:,} steps\n"
         f"{evaluation_summary(evaluation)}",
     )
     figure.clf()
