@@ -105,7 +105,8 @@ def test_relabelling_by_given_verdicts_moves_exactly_those_pairs():
         relabel_pairs(do_pairs, dont_pairs, do_ok=[True], dont_bad=[False, True, False])
 
 
-def test_state_policy_with_a_frame_classifier_through_a_config(tmp_path):
+@pytest.mark.parametrize("method", ["dodont", "dodont_plus"])  # DoDont+ differs only in its network's data
+def test_state_policy_with_a_frame_classifier_through_a_config(method, tmp_path):
     # DoDont's own setting: the instruction network reads camera frames, the policy reads states.
     from sb3_fog.dodont import InstructionNetwork, load_instruction_network, save_instruction_network
     from sb3_fog.experiments.cli import main
@@ -120,7 +121,7 @@ def test_state_policy_with_a_frame_classifier_through_a_config(tmp_path):
     np.testing.assert_allclose(InstructionScore(loaded)(pairs), InstructionScore(network)(pairs), rtol=1e-6)
 
     config = load_config("configs/tiny_point.yaml", overrides=[
-        "method=dodont", "env.id=sb3_fog/HalfCheetahFrames-v0", "env.skill_dim=4", "env.score_key=frames",
+        f"method={method}", "env.id=sb3_fog/HalfCheetahFrames-v0", "env.skill_dim=4", "env.score_key=frames",
         "env.state_normalization=preset", "env.kwargs={max_episode_steps: 50}", "eval.region=null", "eval.n_skills=2",
         f"score={{name: dodont_instruction, kwargs: {{path: {path}}}}}", "epochs=2", "algo_kwargs.learning_starts=100",
         "algo_kwargs.instruction_coefficient=2.0",

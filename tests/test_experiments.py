@@ -251,7 +251,7 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
 
 
 def test_methods_that_need_a_score_say_so():
-    for method in ("metra_plus", "fr_sac", "dodont"):
+    for method in ("metra_plus", "fr_sac", "dodont", "dodont_plus"):
         with pytest.raises(ConfigError, match="is missing") as error:
             load_config(TINY, overrides=[f"method={method}", "score=null"])
         assert error.value.key == "score"

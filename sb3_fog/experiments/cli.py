@@ -23,10 +23,11 @@ from pathlib import Path
 
 import yaml
 
-from sb3_fog.evaluate import REGIONS, SCORES
+from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
 from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
+from sb3_fog.experiments.registry import METHODS
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
@@ -131,8 +132,8 @@ def _eval(argv: list[str]) -> int:
             extra["--region"] = str(config.eval.region)
         if config.env.state_normalization is not None:
             extra["--state-normalization"] = config.env.state_normalization
-        # METRA+ is FoG with another score; every other method is its own class
-        extra["--algo"] = "fog" if config.method == "metra_plus" else config.method
+        # the algorithm class by its evaluate name: METRA+ is FoG, DoDont+ is DoDont, with other scores
+        extra["--algo"] = next(name for name, cls in ALGORITHMS.items() if cls is METHODS[config.method])
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
         extra["--n-skills"] = str(config.eval.n_skills)
         extra["--seed"] = str(eval_seed(config))

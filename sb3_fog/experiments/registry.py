@@ -39,25 +39,29 @@ from sb3_fog.scores.image_text import MODES, as_intentions
 #: Config ``method`` -> algorithm class. ``fr_sac`` trains on :class:`sb3_fog.wrappers.ScoreReward`,
 #: the others on :class:`sb3_fog.FoGWrapper`. ``metra_plus`` is FoG with a hand-written reward
 #: rescaled to [0, 1] as its score (e.g. ``halfcheetah_run_minus_flip``); ``dodont`` is DoDont with a
-#: saved instruction network as its score (``dodont_instruction``; DoDont+ is the same method with a
-#: network trained on demonstrations relabelled by a foundation-model score).
+#: saved instruction network as its score (``dodont_instruction``); ``dodont_plus`` (DoDont+) is the
+#: same algorithm with a network trained on demonstrations relabelled by a foundation-model score,
+#: named apart so that sweeps and reports keep the two methods apart.
 METHODS: dict[str, type[BaseAlgorithm]] = {
     "fog": FoG,
     "metra": METRA,
     "metra_plus": FoG,
     "lsd": LSD,
     "dodont": DoDont,
+    "dodont_plus": DoDont,
     "fr_sac": FRSAC,
 }
 
 #: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
-SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "dodont")
+SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "dodont", "dodont_plus")
 
 #: Methods that cannot run without a score: method -> what the score should be.
 SCORE_METHODS: dict[str, str] = {
     "fr_sac": "FR-SAC is SAC rewarded with the score",
     "metra_plus": "METRA+ multiplies METRA's reward by a hand-written reward in [0, 1] (e.g. halfcheetah_run_minus_flip)",
     "dodont": "DoDont multiplies METRA's reward by its instruction network (score dodont_instruction)",
+    "dodont_plus": "DoDont+ multiplies METRA's reward by an instruction network trained on relabelled "
+    "demonstrations (score dodont_instruction; python -m sb3_fog.dodont train --relabel-...)",
 }
 
 #: Constructor arguments the runner sets itself, and where a config sets them instead.
