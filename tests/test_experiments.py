@@ -219,12 +219,23 @@ def test_bad_config_file_fails_on_the_command_line_before_training(tmp_path, cap
         load_config(TINY, profile="gpu")
 
 
-def test_every_config_and_sweep_validates(capsys):
+def test_every_config_and_sweep_validates(capsys, tmp_path, monkeypatch):
     """Every YAML under configs/, with each profile (CLIP configs validate without loading CLIP)."""
+    from sb3_fog.dodont import InstructionNetwork, save_instruction_network
+
     assert len(ALL_CONFIGS) >= 20
+    # the DoDont sweep names instruction networks the user trains first (relative to the working
+    # directory): validation checks that they exist, so give it a working directory with two
+    monkeypatch.chdir(tmp_path)
+    for name in ("instruction.pt", "instruction_plus.pt"):
+        save_instruction_network(InstructionNetwork((64, 64), hidden=8), tmp_path / "runs" / "dodont" / name)
     assert main(["validate", *map(str, ALL_CONFIGS)]) == 0
     out = capsys.readouterr().out
     assert out.count("ok ") >= 2 * len(ALL_CONFIGS) - 1  # each file with its cpu and paper profiles (tiny: none)
+    (tmp_path / "runs" / "dodont" / "instruction.pt").unlink()
+    with pytest.raises(SystemExit):
+        main(["validate", str(CONFIGS / "sweeps" / "halfcheetah_dodont.yaml")])
+    assert "names no file: runs/dodont/instruction.pt" in capsys.readouterr().err
 
 
 TINY_SAC_KWARGS = "algo_kwargs={learning_starts: 200, batch_size: 32, gradient_steps: 5, buffer_size: 5000, " \
