@@ -2,14 +2,17 @@
 # CLIP, section 4.3; here the state score halfcheetah_not_flipped, whose undesirable states score
 # alpha instead of 0): alpha = 0, 0.5, 0.8. The softmax setting needs an image-text score and is in
 # ablation_alpha.yaml (pixels). 3 seeds, the base's cpu profile with the budget of the METRA-vs-FoG
-# runs (1,000 epochs; ~45 min per run on our 2 cores, two at a time: ~4.5 hours for the 9 runs).
-#   sb3-fog sweep configs/sweeps/halfcheetah_ablation_alpha.yaml --set epochs=1000 --workers 2
+# runs (1,000 epochs; ~40 min per run on our 2 cores, two at a time).
+# alpha = 0 is the base config itself, so its setting is named "default": pointed at the folder of
+# sweeps/halfcheetah_noflip.yaml, the sweep reuses those three FoG runs and trains the 6 others
+# (~2 hours), and one report covers the whole HalfCheetah study (the "default" FoG row is alpha 0).
+#   sb3-fog sweep configs/sweeps/halfcheetah_ablation_alpha.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_ablation_alpha
 base: ../halfcheetah_noflip.yaml
 profile: cpu
 methods: [fog]
 seeds: [0, 1, 2]
 settings:
-  alpha0: {score.kwargs.alpha: 0.0}
+  default: {}  # alpha 0: the base
   alpha0.5: {score.kwargs.alpha: 0.5}
   alpha0.8: {score.kwargs.alpha: 0.8}

@@ -1,15 +1,18 @@
 # Robustness to score noise on state HalfCheetah "do not flip over" (the paper runs it on pixel
 # Cheetah with CLIP, section 4.3): the binary not-flipped score flipped 1 <-> alpha with probability
 # b = 0, 0.1, 0.3, 0.5 (NoisyScore, seeded with the run's seed). 3 seeds at the cpu profile with
-# 1,000 epochs (~45 min per run, two at a time: ~6 hours for the 12 runs).
-#   sb3-fog sweep configs/sweeps/halfcheetah_ablation_noise.yaml --set epochs=1000 --workers 2
+# 1,000 epochs (~40 min per run, two at a time).
+# b = 0 is the base config itself, so its setting is named "default": pointed at the folder of
+# sweeps/halfcheetah_noflip.yaml, the sweep reuses those three FoG runs and trains the 9 others
+# (~3 hours); the "default" FoG row of the report is b = 0.
+#   sb3-fog sweep configs/sweeps/halfcheetah_ablation_noise.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_ablation_noise
 base: ../halfcheetah_noflip.yaml
 profile: cpu
 methods: [fog]
 seeds: [0, 1, 2]
 settings:
-  b0: {}
+  default: {}  # b = 0: the base
   b0.1:
     score: {name: noisy, kwargs: {flip_probability: 0.1, score: {name: halfcheetah_not_flipped, kwargs: {alpha: 0.0}}}}
   b0.3:
