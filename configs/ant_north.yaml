@@ -51,3 +51,7 @@ profiles:
     epochs: 1000
     algo_kwargs.policy_kwargs: {net_arch: [256, 256]}
     algo_kwargs.phi_net_arch: [256, 256]
+    # METRA's 8 trajectories of an epoch stepped in 8 envs (200 steps each, then 50 gradient
+    # steps: the same schedule as 1 env, 1.4-1.9x faster here, benchmarks/parallel_envs.py)
+    env.n_envs: 8
+    algo_kwargs.train_freq: [200, step]
