@@ -8,7 +8,7 @@ env:
   score_every: 1
   score_key: null
   state_normalization: preset
-  n_envs: 1
+  n_envs: 8
   vec_env: dummy
   vec_scoring: false
   wrapper_kwargs: {}
@@ -27,8 +27,8 @@ algo_kwargs:
   buffer_size: 1000000
   learning_starts: 10000
   train_freq:
-  - 8
-  - episode
+  - 200
+  - step
   gradient_steps: 50
   gamma: 0.99
   tau: 0.005
@@ -43,7 +43,7 @@ algo_kwargs:
   phi_net_arch:
   - 256
   - 256
-epochs: 500
+epochs: 1000
 total_timesteps: null
 trajectories_per_epoch: 8
 checkpoint_every: 160000
