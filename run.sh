@@ -15,12 +15,31 @@ setup() {
     "$VENV/bin/python" -m pip install -q -c constraints.txt -e ".[dev]"
 }
 
+# The Debian package the judge kit's browser test needs (Chromium: the questionnaire is clicked in
+# it). Installed only where this runs as root with apt-get (CI, containers); elsewhere, or with
+# SYSTEM_PACKAGES=0, that test skips and says why. (OSMesa is not installed: rendering through
+# Debian 12's libosmesa6 crashed with our MuJoCo; EGL is the headless default.)
+test_system_packages() {
+    [ "${SYSTEM_PACKAGES:-1}" = 1 ] || return 0
+    local missing=()
+    command -v chromium >/dev/null || command -v chromium-browser >/dev/null || missing+=(chromium)
+    [ ${#missing[@]} -gt 0 ] || return 0
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "run.sh: installing Debian packages for the tests: ${missing[*]}"
+        local install=(apt-get install -y -q --no-install-recommends "${missing[@]}")
+        "${install[@]}" >/dev/null 2>&1 || { apt-get update -q >/dev/null 2>&1 && "${install[@]}" >/dev/null 2>&1; } \
+            || echo "run.sh: could not install ${missing[*]}; the test that needs it will skip"
+    else
+        echo "run.sh: ${missing[*]} not installed (needs root and apt-get); the test that needs it will skip"
+    fi
+}
+
 job=${1:-}
 [ $# -gt 0 ] && shift
 case "$job" in
     setup) setup ;;
     demo) setup && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/python" -m sb3_fog.demo "$@" ;;
-    test) setup && "$VENV/bin/python" -m pytest -n 2 -q "$@" ;;
+    test) setup && test_system_packages && "$VENV/bin/python" -m pytest -n 2 -q "$@" ;;
     benchmarks)
         setup
         "$VENV/bin/python" benchmarks/learning_point.py
