@@ -2,11 +2,14 @@
 # nothing but a config: FoG, METRA, METRA+ (METRA's reward times (r_run - r_flip) rescaled to
 # [0, 1]), LSD, FR-SAC (SAC on the not-flipped score as reward, METRA's schedule for the same
 # number of gradient steps). DoDont and DoDont+ need demonstration videos and a trained instruction
-# network first: docs/experiments.md, "DoDont on HalfCheetah". 3 seeds at the cpu profile
-# (`--set epochs=1000`: ~45 min per run on our 2 cores, two at a time: ~6 hours for the 15 runs);
-# FoG and METRA share their folders' names with sweeps/halfcheetah_noflip.yaml, so pointing both
-# at one --out reuses finished runs.
-#   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
+# network first: docs/experiments.md, "DoDont on HalfCheetah". 3 seeds at the cpu profile with
+# `--set epochs=1000`; FoG and METRA share their folders' names with sweeps/halfcheetah_noflip.yaml,
+# so pointing both at one --out reuses finished runs (copy benchmarks/results/halfcheetah_noflip/
+# default-* into it to reuse the committed ones). The 9 other runs step the 8 trajectories of an
+# epoch in 8 envs (the same schedule: 200 steps of each, then 50 gradient steps), which measured
+# 30-32 min per run for METRA+ and LSD, two at a time on our 2 cores (1 env: 32-42 min):
+#   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --set epochs=1000 --set env.n_envs=8 \
+#       --set 'algo_kwargs.train_freq=[200, step]' --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_baselines
 base: ../halfcheetah_noflip.yaml
 profile: cpu
