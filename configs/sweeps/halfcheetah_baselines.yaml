@@ -7,7 +7,7 @@
 # so pointing both at one --out reuses finished runs (copy benchmarks/results/halfcheetah_noflip/
 # default-* into it to reuse the committed ones). The 9 other runs step the 8 trajectories of an
 # epoch in 8 envs (the same schedule: 200 steps of each, then 50 gradient steps), which measured
-# 30-32 min per run for METRA+ and LSD, 17 for FR-SAC, two at a time on our 2 cores (1 env: 32-42 min):
+# 22-32 min per run for METRA+ and LSD, 17 for FR-SAC, two at a time on our 2 cores (1 env: 32-42 min):
 #   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --set epochs=1000 --set env.n_envs=8 \
 #       --set 'algo_kwargs.train_freq=[200, step]' --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_baselines
