@@ -21,16 +21,14 @@ setup() {
 # Debian 12's libosmesa6 crashed with our MuJoCo; EGL is the headless default.)
 test_system_packages() {
     [ "${SYSTEM_PACKAGES:-1}" = 1 ] || return 0
-    local missing=()
-    command -v chromium >/dev/null || command -v chromium-browser >/dev/null || missing+=(chromium)
-    [ ${#missing[@]} -gt 0 ] || return 0
+    command -v chromium >/dev/null || command -v chromium-browser >/dev/null && return 0
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "run.sh: installing Debian packages for the tests: ${missing[*]}"
-        local install=(apt-get install -y -q --no-install-recommends "${missing[@]}")
+        echo "run.sh: installing Debian's chromium for the judge kit's browser test"
+        local install=(apt-get install -y -q --no-install-recommends chromium)
         "${install[@]}" >/dev/null 2>&1 || { apt-get update -q >/dev/null 2>&1 && "${install[@]}" >/dev/null 2>&1; } \
-            || echo "run.sh: could not install ${missing[*]}; the test that needs it will skip"
+            || echo "run.sh: could not install chromium; the browser test will skip"
     else
-        echo "run.sh: ${missing[*]} not installed (needs root and apt-get); the test that needs it will skip"
+        echo "run.sh: chromium not installed (needs root and apt-get); the browser test will skip"
     fi
 }
 

@@ -7,8 +7,8 @@
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks; a day or
 #          more on our 2-core CPU (~10x slower networks than the cpu profile's): use a GPU.
 #   cpu    1,000 epochs = 1.6M env steps at 2 x 256, the 8 trajectories of an epoch in 8 envs.
-#          Measured (benchmarks/RESULTS.md, 3 seeds): 30-32 min per run with two runs side by side on
-#          our 2 cores (1 env: ~60 min). FoG keeps 84-93% of its coverage in the north, METRA 40-46%.
+#          Measured (benchmarks/RESULTS.md, 3 seeds): 28-32 min per run with two runs side by side on
+#          our 2 cores (1 env: ~62 min). FoG keeps 84-93% of its coverage in the north, METRA 40-46%.
 #
 #   sb3-fog train configs/ant_north.yaml --profile cpu [--set method=metra]
 name: ant_north
