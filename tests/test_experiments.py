@@ -153,6 +153,17 @@ def test_local_sweep_redoes_only_the_missing_run(tmp_path, capsys):
     _check_sweep_resumes(sweep, tmp_path / "out", "local")
 
 
+def test_sweep_runs_a_chosen_part_of_its_grid_under_the_grid_names(tmp_path, capsys):
+    sweep = _tiny_sweep(tmp_path)
+    part = expand_sweep(sweep, seeds=[1, 2], methods=["metra"])
+    assert [run.name for run in part] == ["default-metra-seed1", "default-metra-seed2"]
+    assert [(run.config.method, run.config.seed) for run in part] == [("metra", 1), ("metra", 2)]
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "dry"), "--dry-run", "--seeds", "0", "--methods", "fog"]) == 0
+    assert capsys.readouterr().out.split() == ["new", str(tmp_path / "dry" / "default-fog-seed0")]
+    with pytest.raises(ConfigError, match=r"\['lsd'\] are not methods of sweep"):
+        expand_sweep(sweep, methods=["fog", "lsd"])
+
+
 def test_ray_sweep_redoes_only_the_missing_run(tmp_path):
     ray = pytest.importorskip("ray")
     # One local instance for both passes (run_sweep leaves an instance it did not start running):

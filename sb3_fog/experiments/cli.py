@@ -4,7 +4,7 @@ Usage::
 
     sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set algo_kwargs.learning_rate=3e-4] [--out DIR] [--resume]
     sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [python -m sb3_fog.evaluate options]
-    sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--executor local|ray] [--workers N]
+    sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
     sb3-fog report runs/halfcheetah_noflip [--out report.md]
     sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
@@ -67,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = commands.add_parser("sweep", help="run a grid of settings x methods x seeds")
     sweep.add_argument("sweep", help="a sweep YAML file")
     _add_config_options(sweep)
+    sweep.add_argument("--seeds", type=int, nargs="+", default=None, help="run these seeds instead of the file's")
+    sweep.add_argument("--methods", nargs="+", default=None, help="run only these of the file's methods")
     sweep.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool (default) or Ray")
     sweep.add_argument("--workers", type=int, default=None, help="runs at a time (local default: the CPU count)")
     sweep.add_argument("--ray-address", default=None, help="a Ray cluster address (default: start a local Ray instance)")
@@ -146,7 +148,7 @@ def _eval(argv: list[str]) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides)
+    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides, seeds=args.seeds, methods=args.methods)
     name = load_yaml(args.sweep)["name"]
     out = Path(args.out) if args.out else Path("runs") / str(name)
     if args.dry_run:

@@ -31,7 +31,7 @@ import multiprocessing
 import os
 import time
 import traceback
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,16 +105,27 @@ def is_sweep_file(data: Mapping[str, Any]) -> bool:
     return "base" in data
 
 
-def expand_sweep(path: str | Path, profile: str | None = None, overrides: Iterable[str] = ()) -> list[RunSpec]:
+def expand_sweep(
+    path: str | Path,
+    profile: str | None = None,
+    overrides: Iterable[str] = (),
+    seeds: Sequence[int] | None = None,
+    methods: Sequence[str] | None = None,
+) -> list[RunSpec]:
     """Read a sweep file and validate the config of every run of its grid (nothing is built).
 
     :param path: the sweep file.
     :param profile: the base config's profile (replaces the sweep's ``profile``).
     :param overrides: ``key=value`` overrides applied to every run (after the grid's).
+    :param seeds: run these seeds instead of the file's (``None``: the file's).
+    :param methods: run only these of the file's methods (``None``: all of them); run folders keep
+        their names, so a part of a grid run first is skipped when the whole grid runs later.
     :raises ConfigError: naming the key (and the run) at fault.
     """
     path = Path(path)
     sweep: SweepConfig = read_dataclass(SweepConfig, load_yaml(path))
+    if seeds is not None:
+        sweep.seeds = list(seeds)
     for name in [sweep.name, *sweep.settings]:
         if not SAFE_NAME.match(str(name)):
             raise ConfigError(
@@ -131,8 +142,13 @@ def expand_sweep(path: str | Path, profile: str | None = None, overrides: Iterab
     base = resolve_profile(load_yaml(base_path), profile, source=f" in {base_path}")
     base = apply_overrides(base, sweep.overrides, source=f" (overrides of sweep {path})")
     cli = [parse_assignment(text) for text in overrides]
-    methods = sweep.methods if sweep.methods is not None else [base.get("method")]
+    only_methods, methods = methods, sweep.methods if sweep.methods is not None else [base.get("method")]
     method_overrides = methods if isinstance(methods, dict) else {method: {} for method in methods}
+    if only_methods is not None:
+        unknown = sorted(set(only_methods) - set(method_overrides))
+        if unknown:
+            raise ConfigError("methods", f"{unknown} are not methods of sweep {path} (it has {sorted(method_overrides)})")
+        method_overrides = {method: extra for method, extra in method_overrides.items() if method in only_methods}
     runs = []
     for setting, setting_overrides in sweep.settings.items():
         # Seeds outermost within a setting: a sweep stopped halfway leaves whole seeds of every method.
