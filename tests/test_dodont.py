@@ -96,6 +96,28 @@ def test_demonstrations_are_recorded_from_a_policy():
     assert videos[0].scores.tolist() == [1.0] * 5  # no score in the env: every reached state counts as fine
 
 
+def test_kept_demonstrations_show_the_behaviour_most_clearly_first(monkeypatch):
+    import sb3_fog.dodont.dodont as dodont_module
+    from sb3_fog.evaluation import SkillTrajectory
+
+    # five episodes, undesirable in 0, 1, 2, 6 and 4 of their 8 steps (episode 3: never)
+    flipped_steps = [0, 1, 2, 6, 4]
+    trajectories = [
+        SkillTrajectory(np.zeros(2), np.full((9, 8, 8, 3), i, np.uint8), np.array([0.0] * n + [1.0] * (8 - n)), np.zeros(8))
+        for i, n in enumerate(flipped_steps)
+    ]
+    monkeypatch.setattr(dodont_module, "rollout_skills", lambda *args, **kwargs: list(trajectories))
+    env = FoGWrapper(MovingSquare(episode_length=5), skill_dim=2, score=StateScore(lambda s: np.ones(len(s))))
+    skills = np.zeros((5, 2))
+
+    def kept(keep, n):
+        return [int(video.frames[0, 0, 0, 0]) for video in record_demonstrations(None, env, skills, keep=keep, max_episodes=n)]
+
+    assert kept("undesirable", 2) == [3, 4]  # the most flipped first, not the first two that flip
+    assert kept("undesirable", None) == [3, 4, 2, 1]
+    assert kept("desirable", None) == [0]
+
+
 def test_relabelling_by_given_verdicts_moves_exactly_those_pairs():
     do_pairs, dont_pairs = np.arange(4)[:, None], np.arange(10, 13)[:, None]
     result = relabel_pairs(do_pairs, dont_pairs, do_ok=[True, False, True, True], dont_bad=[False, True, False])
@@ -149,7 +171,10 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
                  "--batch-size", "8", "--out", str(tmp_path / "net.pt")]
     main(arguments)
     _, info = load_instruction_network(tmp_path / "net.pt")
-    assert info["report"]["steps"] == 2 and info["metadata"]["do"].endswith("do.npz")
+    assert info["report"]["steps"] == 2 and info["metadata"]["do"] == [str(tmp_path / "do.npz")]
+    # videos of several sources: every file's episodes are used
+    with pytest.raises(SystemExit, match=r"left 1200 'do' and 0 'don't' pairs \(moved 800 to 'do'"):
+        main([*arguments[:4], str(tmp_path / "do.npz"), *arguments[4:], "--relabel-score", "pixel_cheetah_left_floor"])
     # DoDont+: random-action videos stay near x = 0, on the green floor, so the stand-in score calls
     # every pair "do" and nothing is left to learn from: a clear stop, not a crash in training
     with pytest.raises(SystemExit, match=r"left 800 'do' and 0 'don't' pairs \(moved 400 to 'do'"):

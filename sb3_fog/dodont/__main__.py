@@ -13,6 +13,8 @@ network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` sco
         --out demos/instruction_plus.pt
     # ... or by the state score that picked the episodes (stored by record --keep-score)
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-recorded --out demos/instruction_plus.pt
+    # videos of several models: several files after --do / --dont
+    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont_a.npz demos/dont_b.npz --out demos/instruction.pt
 """
 
 from __future__ import annotations
@@ -31,14 +33,18 @@ from sb3_fog.experiments.config import ScoreConfig
 from sb3_fog.experiments.registry import build_score
 
 
-def load_episodes(path: str | Path, prefix: str = "episode") -> list[np.ndarray]:
-    """The episodes of a demonstration file written by ``record``: frames ``(T + 1, H, W, 3)`` each
-    (``prefix="scores"``: the recording score of each reached state, ``(T,)`` each)."""
-    with np.load(path) as archive:
-        names = sorted((name for name in archive.files if name.startswith(f"{prefix}_")), key=lambda n: int(n.split("_")[1]))
-        if not names:
-            raise ValueError(f"{path} holds no {prefix} arrays ({prefix}_0, {prefix}_1, ...)")
-        return [archive[name] for name in names]
+def load_episodes(paths: str | Path | Sequence[str | Path], prefix: str = "episode") -> list[np.ndarray]:
+    """The episodes of demonstration files written by ``record`` (one path or several, in order):
+    frames ``(T + 1, H, W, 3)`` each (``prefix="scores"``: the recording score of each reached
+    state, ``(T,)`` each)."""
+    episodes = []
+    for path in [paths] if isinstance(paths, (str, Path)) else paths:
+        with np.load(path) as archive:
+            names = sorted((n for n in archive.files if n.startswith(f"{prefix}_")), key=lambda n: int(n.split("_")[1]))
+            if not names:
+                raise ValueError(f"{path} holds no {prefix} arrays ({prefix}_0, {prefix}_1, ...)")
+            episodes += [archive[name] for name in names]
+    return episodes
 
 
 def record(args: argparse.Namespace) -> dict:
@@ -86,7 +92,7 @@ def record(args: argparse.Namespace) -> dict:
 
 def train(args: argparse.Namespace) -> dict:
     do_episodes, dont_episodes = load_episodes(args.do), load_episodes(args.dont)
-    metadata: dict = {"do": str(args.do), "dont": str(args.dont)}
+    metadata: dict = {"do": [str(path) for path in args.do], "dont": [str(path) for path in args.dont]}
     if args.relabel_score and args.relabel_recorded:
         raise SystemExit("relabel by --relabel-score or by --relabel-recorded, not both")
     if args.relabel_score or args.relabel_recorded:
@@ -136,7 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--frames-key", default="state", help="info entry with the frames: state (pixel envs) or frames")
     rec.add_argument("--episodes", type=int, default=4, help="videos to record (DoDont: 4)")
     rec.add_argument("--keep", choices=("desirable", "undesirable"), default=None,
-                     help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere")
+                     help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere, "
+                          "the most desirable / undesirable first")
     rec.add_argument("--keep-score", default=None, help="a ready state score, e.g. halfcheetah_not_flipped")
     rec.add_argument("--candidates", type=int, default=48, help="skills tried when --keep selects (default 48)")
     rec.add_argument("--state-normalization", choices=("preset",), default=None,
@@ -144,8 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--seed", type=int, default=0)
     rec.add_argument("--out", required=True, help="the .npz to write")
     tr = commands.add_parser("train", help="train the instruction network on do / don't videos")
-    tr.add_argument("--do", required=True, help="the 'do' demonstrations (.npz from record)")
-    tr.add_argument("--dont", required=True, help="the 'don't' demonstrations (.npz from record)")
+    tr.add_argument("--do", required=True, nargs="+", help="the 'do' demonstrations (.npz files from record)")
+    tr.add_argument("--dont", required=True, nargs="+", help="the 'don't' demonstrations (.npz files from record)")
     tr.add_argument("--relabel-score", default=None, help="DoDont+: relabel pairs by this ready score of the reached frame")
     tr.add_argument("--relabel-recorded", action="store_true",
                     help="DoDont+ with the state scores that record --keep-score stored as the judge (CLIP's stand-in)")

@@ -63,7 +63,9 @@ def record_demonstrations(
     DoDont uses 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
     show it, or let the env's score pick them: with ``keep="desirable"`` only episodes whose every
     reached state scores > 0.5 are kept (e.g. never flipped), with ``keep="undesirable"`` only those
-    with some state scoring <= 0.5, the first ``max_episodes`` of them.
+    with some state scoring <= 0.5; the kept episodes come most desirable (highest mean score) or
+    most undesirable (lowest) first, so the ``max_episodes`` returned show the behaviour most clearly
+    (a "don't" video that flips for its last few steps says little about flipping).
 
     :param frames_key: the info entry holding the frames: ``"state"`` for pixel envs (their
         observation), ``"frames"`` for :class:`sb3_fog.envs.pixel.StateWithFrames` (state policies).
@@ -80,6 +82,8 @@ def record_demonstrations(
         trajectories = [t for t in trajectories if bool((t.scores > 0.5).all()) == wanted]
         if not trajectories:
             raise ValueError(f"none of the {len(skills)} episodes was {keep}: try more skills or another policy")
+        sign = -1.0 if wanted else 1.0  # a stable sort: ties keep the skills' order
+        trajectories = sorted(trajectories, key=lambda t: sign * float(np.mean(t.scores)))
     trajectories = trajectories[:max_episodes]
     if trajectories[0].states.ndim != 4:
         raise ValueError(f"record_demonstrations needs frames: info[{frames_key!r}] must hold frames (H, W, 3k)")
