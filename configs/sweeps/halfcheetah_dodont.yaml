@@ -3,23 +3,25 @@
 # instruction network classifies camera frames, so the policy runs on sb3_fog/HalfCheetahFrames-v0
 # (HalfCheetah-v0's state and step, frames in info["frames"]) and the network scores the frames.
 #
-# First the networks (docs/experiments.md, "DoDont on HalfCheetah"; ~2.5 min to record, ~5 min per
-# network on our 2-core CPU; 16.7 MB each, so they are not committed). Demonstrations: 4 "do"
-# videos of the seed-0 FoG model that stay upright, 4 "don't" videos of the seed-0 METRA model that
-# flip (halfcheetah_noflip sweep); DoDont+ relabels their frame pairs by the "not flipped" state
-# score stored at recording (CLIP's stand-in: no CLIP weights here). Batch 256 instead of DoDont's
-# 1024 (a CPU step at 1024 took ~5 s): both networks reached the 97% target (DoDont 97.6% after 250
-# steps; DoDont+ 97.8% after 100 steps, relabelling agreement 95.6%, 70 "don't" pairs moved to "do").
-#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-fog-seed0/model.zip \
-#       --env sb3_fog/HalfCheetahFrames-v0 --frames-key frames --episodes 4 --state-normalization preset \
-#       --keep desirable --keep-score halfcheetah_not_flipped --out runs/dodont/do.npz
-#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra-seed0/model.zip \
-#       --env sb3_fog/HalfCheetahFrames-v0 --frames-key frames --episodes 4 --state-normalization preset \
-#       --keep undesirable --keep-score halfcheetah_not_flipped --out runs/dodont/dont.npz
-#   python -m sb3_fog.dodont train --do runs/dodont/do.npz --dont runs/dodont/dont.npz --batch-size 256 \
-#       --out runs/dodont/instruction.pt
-#   python -m sb3_fog.dodont train --do runs/dodont/do.npz --dont runs/dodont/dont.npz --batch-size 256 \
-#       --relabel-recorded --out runs/dodont/instruction_plus.pt
+# First the networks (docs/experiments.md, "DoDont on HalfCheetah"; ~20 s to record 48 candidate
+# skills, ~5 min per network on our 2-core CPU; 16.7 MB each, so they are not committed). `--keep`
+# rolls out 48 skills and keeps the clearest: "do" videos upright throughout, "don't" videos with
+# the most flipped steps. The 12-14 networks: 4 "do" videos of the seed-1 METRA+ model (upright,
+# running), 2 "don't" videos of the seed-0 METRA+ model (running, then flipped: 37% and 35% of their
+# steps) and 2 of the seed-0 LSD model (on its back in place: 95%), from the halfcheetah_baselines
+# sweep (any models with such skills do: the FoG paper took its videos from FoG agents). DoDont+
+# relabels the frame pairs by the "not flipped" state score stored at recording (CLIP's stand-in:
+# no CLIP weights here). Batch 256 instead of DoDont's 1024 (a CPU step at 1024 took ~5 s).
+#   R="--env sb3_fog/HalfCheetahFrames-v0 --frames-key frames --keep-score halfcheetah_not_flipped"
+#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed1/model.zip $R \
+#       --episodes 4 --keep desirable --out runs/dodont/do.npz
+#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed0/model.zip $R \
+#       --episodes 2 --keep undesirable --out runs/dodont/dont_metra_plus.npz
+#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-lsd-seed0/model.zip $R \
+#       --episodes 2 --keep undesirable --out runs/dodont/dont_lsd.npz
+#   D="--do runs/dodont/do.npz --dont runs/dodont/dont_metra_plus.npz runs/dodont/dont_lsd.npz --batch-size 256"
+#   python -m sb3_fog.dodont train $D --out runs/dodont/instruction.pt
+#   python -m sb3_fog.dodont train $D --relabel-recorded --out runs/dodont/instruction_plus.pt
 #
 # Then the sweep (paths are relative to the working directory: run it from the repository root):
 #   sb3-fog sweep configs/sweeps/halfcheetah_dodont.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
