@@ -29,7 +29,8 @@
 # step here, so the 8 trajectories of an epoch run in 8 envs and the network scores their 8 frames
 # in one batch (VecStateScoring): the same schedule as the 1-env runs (200 steps of each env, then
 # 50 gradient steps), 1.7x faster than 1 env in a 10-epoch timing (54 s vs 90 s, two Ant runs on
-# the cores), so ~1.5 hours per run at 1,000 epochs, two at a time: ~4.5 hours for the 6 runs.
+# the cores); measured at 1,000 epochs: 111 min per run, two at a time (with a third run and a CI
+# run sharing the cores part of the time): ~5.5 hours for the 6 runs. One seed: add --seeds 0.
 name: halfcheetah_dodont
 base: ../halfcheetah_noflip.yaml
 profile: cpu
