@@ -142,13 +142,13 @@ def expand_sweep(
     base = resolve_profile(load_yaml(base_path), profile, source=f" in {base_path}")
     base = apply_overrides(base, sweep.overrides, source=f" (overrides of sweep {path})")
     cli = [parse_assignment(text) for text in overrides]
-    only_methods, methods = methods, sweep.methods if sweep.methods is not None else [base.get("method")]
-    method_overrides = methods if isinstance(methods, dict) else {method: {} for method in methods}
-    if only_methods is not None:
-        unknown = sorted(set(only_methods) - set(method_overrides))
+    grid_methods = sweep.methods if sweep.methods is not None else [base.get("method")]
+    method_overrides = grid_methods if isinstance(grid_methods, dict) else {method: {} for method in grid_methods}
+    if methods is not None:
+        unknown = sorted(set(methods) - set(method_overrides))
         if unknown:
             raise ConfigError("methods", f"{unknown} are not methods of sweep {path} (it has {sorted(method_overrides)})")
-        method_overrides = {method: extra for method, extra in method_overrides.items() if method in only_methods}
+        method_overrides = {method: extra for method, extra in method_overrides.items() if method in methods}
     runs = []
     for setting, setting_overrides in sweep.settings.items():
         # Seeds outermost within a setting: a sweep stopped halfway leaves whole seeds of every method.
