@@ -9,7 +9,16 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog import FoG
-from sb3_fog.experiments import ConfigError, RunExistsError, expand_sweep, load_config, run_sweep, train
+from sb3_fog.experiments import (
+    ConfigError,
+    ExportError,
+    RunExistsError,
+    expand_sweep,
+    export_results,
+    load_config,
+    run_sweep,
+    train,
+)
 from sb3_fog.experiments.checkpoints import latest_checkpoint
 from sb3_fog.experiments.cli import main
 from sb3_fog.experiments.registry import METHODS
@@ -48,6 +57,57 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     assert "## During training" in text and "| tiny_point | fog | default |" in text
     assert "| 800 |" in text.split("## During training")[1]
     assert (tmp_path / "report_curves.png").stat().st_size > 1000
+
+    # export keeps the three small files per run; the report on the copy is the same, curves included
+    assert main(["export", str(tmp_path / "runs"), str(tmp_path / "kept")]) == 0
+    assert "exported 1 finished runs" in capsys.readouterr().out
+    kept = sorted(str(path.relative_to(tmp_path / "kept")) for path in (tmp_path / "kept").rglob("*") if path.is_file())
+    assert kept == ["tiny/config.yaml", "tiny/eval/evaluations.jsonl", "tiny/metrics.json"]
+    assert main(["report", str(tmp_path / "kept"), "--out", str(tmp_path / "kept.md")]) == 0
+    def tables(markdown: str) -> list[str]:
+        return [line for line in markdown.splitlines() if line.startswith("|")]
+
+    assert tables((tmp_path / "kept.md").read_text()) == tables(text)
+
+
+def _finished_run(run: Path, seed: int) -> None:
+    """The three result files of a finished run, written by hand (no training)."""
+    (run / "eval").mkdir(parents=True)
+    (run / "config.yaml").write_text(TINY.read_text())
+    (run / "metrics.json").write_text(json.dumps({"metrics": {"state_coverage": 3.0}, "config": {"name": "x"}, "seed": seed}))
+    (run / "eval" / "evaluations.jsonl").write_text('{"timesteps": 800, "state_coverage": 2.0}\n')
+
+
+def test_export_copies_finished_runs_only_and_never_replaces_kept_results_silently(tmp_path, capsys):
+    runs, kept = tmp_path / "runs", tmp_path / "kept"
+    _finished_run(runs / "a-seed0", 0)
+    _finished_run(runs / "a-seed1", 1)
+    (runs / "a-seed1" / "eval" / "evaluations.jsonl").unlink()  # a run without periodic evaluations
+    (runs / "a-seed1" / "model.zip").write_bytes(b"big")  # models and checkpoints stay behind
+    (runs / "unfinished" / "checkpoints").mkdir(parents=True)
+    exported = export_results(runs, kept)
+    assert [str(run.run) for run in exported] == ["a-seed0", "a-seed1"]
+    assert exported[1].missing == ["eval/evaluations.jsonl"] and len(exported[0].copied) == 3
+    assert not (kept / "unfinished").exists() and not (kept / "a-seed1" / "model.zip").exists()
+    assert [len(run.unchanged) for run in export_results(runs, kept)] == [3, 2]  # again: nothing to copy
+
+    (kept / "a-seed0" / "metrics.json").write_text("{}")  # kept results that differ from the run's
+    (runs / "a-seed1" / "config.yaml").write_text("name: changed\n")
+    with pytest.raises(ExportError, match="2 destination files differ") as error:
+        export_results(runs, kept)
+    assert "a-seed0/metrics.json" in str(error.value) and "a-seed1/config.yaml" in str(error.value)
+    assert (kept / "a-seed0" / "metrics.json").read_text() == "{}"  # checked first: nothing was copied
+    assert (kept / "a-seed1" / "config.yaml").read_text() == TINY.read_text()
+    assert main(["export", str(runs), str(kept), "--overwrite"]) == 0
+    assert "a-seed1: copied 1, unchanged 1, the run has no eval/evaluations.jsonl" in capsys.readouterr().out
+    assert (kept / "a-seed0" / "metrics.json").read_bytes() == (runs / "a-seed0" / "metrics.json").read_bytes()
+
+    with pytest.raises(SystemExit) as exit_info:  # copies inside the runs folder would be read as runs
+        main(["export", str(runs), str(runs / "kept")])
+    assert exit_info.value.code == 2 and "is inside the runs folder" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["export", str(tmp_path / "empty"), str(kept)])
+    assert "no finished run under" in capsys.readouterr().err
 
 
 class Killed(Exception):

@@ -2,7 +2,7 @@
 
 Layering (imports point down): ``config`` (schema, YAML, profiles, overrides) -> ``registry``
 (methods, scores, regions) -> ``validation`` -> ``builders`` (env, score, model) -> ``checkpoints``
--> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``cli``.
+-> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``export`` -> ``cli``.
 """
 
 from sb3_fog.experiments.config import (
@@ -14,6 +14,7 @@ from sb3_fog.experiments.config import (
     config_from_dict,
     load_config,
 )
+from sb3_fog.experiments.export import ExportedRun, ExportError, export_results
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, RunResult, train
 from sb3_fog.experiments.sweep import RunOutcome, RunSpec, SweepConfig, expand_sweep, run_sweep
@@ -24,6 +25,8 @@ __all__ = [
     "EnvConfig",
     "EvalConfig",
     "ExperimentConfig",
+    "ExportError",
+    "ExportedRun",
     "RunExistsError",
     "RunOutcome",
     "RunResult",
@@ -33,6 +36,7 @@ __all__ = [
     "budget_timesteps",
     "config_from_dict",
     "expand_sweep",
+    "export_results",
     "load_config",
     "run_sweep",
     "train",

@@ -7,9 +7,12 @@ Usage::
     sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
     sb3-fog report runs/halfcheetah_noflip [--out report.md]
+    sb3-fog export runs/halfcheetah_noflip benchmarks/results/halfcheetah_noflip [--overwrite]
     sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
 
-(``python -m sb3_fog`` is the same.) ``eval`` is :mod:`sb3_fog.evaluate`'s command line; given a
+(``python -m sb3_fog`` is the same.) ``export`` copies each finished run's ``config.yaml``,
+``metrics.json`` and ``eval/evaluations.jsonl`` (not its model or checkpoints) to another folder,
+where ``report`` gives the same table and curves. ``eval`` is :mod:`sb3_fog.evaluate`'s command line; given a
 model inside a run folder, it reads ``--env`` (and the score, region and algorithm where that
 command knows them) from the run's ``config.yaml`` unless they are given.
 """
@@ -27,6 +30,7 @@ from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
 from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
+from sb3_fog.experiments.export import ExportError, export_results
 from sb3_fog.experiments.registry import METHODS
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
@@ -79,6 +83,11 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("dir", help="a folder of run folders")
     report.add_argument("--out", default=None, help="the markdown file (default DIR/report.md; the figure goes beside it)")
 
+    export = commands.add_parser("export", help="copy the finished runs' config, metrics and evaluations (not models) to a folder")
+    export.add_argument("dir", help="a folder of run folders")
+    export.add_argument("dest", help="where the copies go, under the same relative paths")
+    export.add_argument("--overwrite", action="store_true", help="replace destination files that differ from the runs'")
+
     validate = commands.add_parser("validate", help="check configs and sweep files without training")
     validate.add_argument("files", nargs="+", help="experiment or sweep YAML files")
     _add_config_options(validate)
@@ -99,8 +108,10 @@ def main(argv: list[str] | None = None) -> int:
             return _sweep(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "export":
+            return _export(args)
         return _validate(args)
-    except (ConfigError, FileNotFoundError, RunExistsError) as error:
+    except (ConfigError, FileNotFoundError, RunExistsError, ExportError) as error:
         parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
     return 0
 
@@ -168,6 +179,16 @@ def _report(args: argparse.Namespace) -> int:
     markdown, path, figure = write_report(args.dir, args.out)
     print(markdown)
     print(f"wrote {path}" + (f" and {figure}" if figure else ""))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    exported = export_results(args.dir, args.dest, overwrite=args.overwrite)
+    for run in exported:
+        line = f"{run.run}: copied {len(run.copied)}, unchanged {len(run.unchanged)}"
+        print(line + (f", the run has no {', '.join(run.missing)}" if run.missing else ""))
+    copied = sum(len(run.copied) for run in exported)
+    print(f"exported {len(exported)} finished runs to {args.dest} ({copied} files copied)")
     return 0
 
 

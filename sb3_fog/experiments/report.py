@@ -19,6 +19,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from sb3_fog.experiments.runner import EVALUATIONS_FILE
+
 #: Metrics in the table and the figure, with their column titles; ``region_share`` is shown in %.
 MAIN_METRICS: dict[str, str] = {
     "state_coverage": "state coverage",
@@ -174,7 +176,7 @@ Curves = dict[str, list[dict[int, np.ndarray]]]
 
 
 def _evaluation_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
-    path = Path(report["_path"]).parent / "eval" / "evaluations.jsonl"
+    path = Path(report["_path"]).parent / EVALUATIONS_FILE
     if not path.is_file():
         return []
     return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]

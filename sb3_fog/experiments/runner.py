@@ -45,6 +45,7 @@ from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 
 METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"
+EVALUATIONS_FILE = "eval/evaluations.jsonl"  # the periodic evaluations, one JSON line each
 
 
 class RunExistsError(RuntimeError):
@@ -140,7 +141,7 @@ def train(
         model = build_model(config, env, tensorboard_log)
     wall_clock_offset = checkpoint.wall_clock_s if checkpoint is not None else 0.0
     if checkpoint is not None:
-        _drop_evaluations_after(out / "eval" / "evaluations.jsonl", checkpoint.timesteps)
+        _drop_evaluations_after(out / EVALUATIONS_FILE, checkpoint.timesteps)
 
     all_callbacks: list[BaseCallback] = []
     checkpoints = None
@@ -159,7 +160,7 @@ def train(
             eval_env,
             eval_freq=config.eval.every,
             n_skills=config.eval.n_skills,
-            log_dir=out / "eval",
+            log_dir=(out / EVALUATIONS_FILE).parent,
             region=eval_region(config),
             video_freq=config.eval.video_every,
             video_skills=config.eval.video_skills,
