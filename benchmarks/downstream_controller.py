@@ -4,11 +4,15 @@ to reach a goal g ~ U[-10, 10] along x (reward 10 when within 1 of it, which end
 For each saved skill model (``--model NAME PATH``, e.g. the FoG and METRA runs of
 ``sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml``) it trains ``--seeds`` controllers (stock
 SB3 SAC, 2 x 256, one gradient step per skill choice) for ``--steps`` skill choices and then measures
-the success rate over ``--eval-episodes`` fresh goals (deterministic controller). Appends one JSON
-line per controller to ``benchmarks/results/downstream_controller.jsonl``.
+the success rate over ``--eval-episodes`` fresh goals (deterministic controller). The controller sees
+the state, the goal and the share of the episode left (``SkillSelection(time_left=True)``;
+``--no-time-left`` for the paper's ``[state, goal]``). Several ``--model`` with one NAME (e.g. the
+three seeds' models of a method) are pooled in the summary. Appends one JSON line per controller to
+``benchmarks/results/downstream_controller.jsonl``.
 
-    python benchmarks/downstream_controller.py --steps 3000 --seeds 0 1 2 \\
+    python benchmarks/downstream_controller.py --steps 3000 --seeds 0 \\
         --model fog runs/halfcheetah_noflip/default-fog-seed0/model.zip \\
+        --model fog runs/halfcheetah_noflip/default-fog-seed1/model.zip \\
         --model metra runs/halfcheetah_noflip/default-metra-seed0/model.zip
     python benchmarks/downstream_controller.py --summary
 """
@@ -33,9 +37,9 @@ from sb3_fog.evaluate import load_model
 RESULTS = Path(__file__).parent / "results" / "downstream_controller.jsonl"
 
 
-def make_task(model, statistics) -> SkillSelection:
+def make_task(model, statistics, time_left: bool) -> SkillSelection:
     return SkillSelection(GoalReaching(gym.make(HALFCHEETAH_ID)), skill_policy=model, every=50,
-                          state_normalization=statistics)
+                          state_normalization=statistics, time_left=time_left)
 
 
 def success_rate(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> float:
@@ -51,32 +55,36 @@ def success_rate(controller: SAC, env: SkillSelection, episodes: int, seed: int)
     return successes / episodes
 
 
-def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool) -> dict:
+def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool) -> dict:
     model = load_model(path)
     statistics = getattr(model, "state_normalization", None) or (preset_statistics(HALFCHEETAH_ID) if preset else None)
-    env = make_task(model, statistics)
+    env = make_task(model, statistics, time_left)
     started = time.perf_counter()
     controller = SAC("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [256, 256]}, seed=seed,
                      device="cpu", verbose=0)
-    before = success_rate(controller, make_task(model, statistics), eval_episodes, seed=10_000)
+    before = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
     controller.learn(steps)
-    after = success_rate(controller, make_task(model, statistics), eval_episodes, seed=10_000)
+    after = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
     return {"skills": name, "model": path, "seed": seed, "controller_steps": steps, "env_steps_per_choice": 50,
-            "success_before_training": before, "success_rate": after, "eval_episodes": eval_episodes,
-            "minutes": (time.perf_counter() - started) / 60}
+            "time_left": time_left, "success_before_training": before, "success_rate": after,
+            "eval_episodes": eval_episodes, "minutes": (time.perf_counter() - started) / 60}
 
 
 def summary() -> None:
     rows = [json.loads(line) for line in RESULTS.read_text().splitlines() if line.strip()]
-    print("| skills | controller steps | seeds | success rate (mean +- std) | untrained controller |")
-    print("|---|---:|---|---|---|")
-    for name in dict.fromkeys(row["skills"] for row in rows):
-        for steps in sorted({row["controller_steps"] for row in rows if row["skills"] == name}):
-            picked = [row for row in rows if row["skills"] == name and row["controller_steps"] == steps]
-            rates = np.array([row["success_rate"] for row in picked]) * 100
-            before = np.array([row["success_before_training"] for row in picked]) * 100
-            seeds = ",".join(str(row["seed"]) for row in picked)
-            print(f"| {name} | {steps} | {seeds} | {rates.mean():.1f}% +- {rates.std():.1f} | {before.mean():.1f}% |")
+    print("| skills | time left seen | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
+          "| untrained controller |")
+    print("|---|---|---:|---:|---|---|---|")
+    # rows of the first try (before SkillSelection's time_left) have no "time_left": it was off
+    groups = dict.fromkeys((row["skills"], row.get("time_left", False), row["controller_steps"]) for row in rows)
+    for name, time_left, steps in groups:
+        picked = [row for row in rows if (row["skills"], row.get("time_left", False), row["controller_steps"]) == (name, time_left, steps)]
+        rates = np.array([row["success_rate"] for row in picked]) * 100
+        before = np.array([row["success_before_training"] for row in picked]) * 100
+        seeds = ",".join(str(row["seed"]) for row in picked)
+        models = len({row["model"] for row in picked})
+        print(f"| {name} | {'yes' if time_left else 'no'} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
+              f"| {before.mean():.1f}% |")
 
 
 def main() -> None:
@@ -87,6 +95,8 @@ def main() -> None:
     parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--preset", action="store_true",
                         help="the models saw preset-normalised states but do not store their statistics")
+    parser.add_argument("--no-time-left", action="store_true",
+                        help="the paper's [state, goal] observation, time-limit truncations bootstrapped (the first try)")
     parser.add_argument("--summary", action="store_true")
     args = parser.parse_args()
     if args.summary:
@@ -95,7 +105,7 @@ def main() -> None:
     th.set_num_threads(1)
     for seed in args.seeds:
         for name, path in args.model:
-            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset)
+            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset, not args.no_time_left)
             RESULTS.parent.mkdir(exist_ok=True)
             with RESULTS.open("a") as file:
                 file.write(json.dumps(row) + "\n")

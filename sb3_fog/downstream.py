@@ -3,7 +3,8 @@
 The paper (appendix "Downstream Tasks", after METRA) trains a controller that selects a skill
 ``z`` every ``K = 50`` steps; the frozen skill policy ``pi(a | s, z)`` acts for those K steps; the
 task is to reach a goal ``g ~ U[-10, 10]`` (Cheetah: along x; Ant / Quadruped: a 2-D box), with a
-reward of 10 when it is reached. Two wrappers build that task for any env and any trained model:
+reward of 10 when it is reached. Two wrappers build that task for any env and any trained model
+(the controller also sees the share of the episode left; see :class:`SkillSelection` for why):
 
     env = SkillSelection(GoalReaching(gym.make("sb3_fog/HalfCheetah-v0")), skill_policy=FoG.load("fog.zip"))
     controller = SAC("MlpPolicy", env).learn(100_000)
@@ -84,9 +85,19 @@ class SkillSelection(gym.Wrapper):
     """The controller's env: one action picks a skill, which the frozen skill policy runs for K steps.
 
     The action is a Box in [-1, 1]^D: normalised to the unit sphere for continuous skills, its
-    argmax for discrete ones. The observation is ``[state, goal]`` (the goal from an inner
-    :class:`GoalReaching`, if any). The reward is the sum of the K steps' rewards; the episode ends
-    when the inner one does. ``info["skill"]`` holds the skill that ran.
+    argmax for discrete ones. The observation is ``[state, goal, time left]`` (the goal from an inner
+    :class:`GoalReaching`, if any; the time left as a share of the episode's env steps, with
+    ``time_left``). The reward is the sum of the K steps' rewards; the episode ends when the inner
+    one does. ``info["skill"]`` holds the skill that ran.
+
+    Why the time left: a controller episode is short (200 env steps are 4 choices at K = 50), and
+    SB3 bootstraps through a time-limit truncation, so without it every state looks about as good as
+    reaching the goal (``gamma * V(s')`` of a state that never learns it is running out of time),
+    and the controller's sparse reward barely shapes it. With the time left in the observation the
+    task is a finite-horizon MDP, and its end is a true end: the time limit's truncation is passed
+    on as ``terminated`` (``info["time_limit"] = True``). Measured on HalfCheetah with METRA+
+    skills (``benchmarks/RESULTS.md``): without it a SAC controller ran away from its goals after
+    3,000 choices; with it, it reached all of them.
 
     :param env: the task env (e.g. :class:`GoalReaching` over a state env); flat Box observations.
     :param skill_policy: the trained model (FoG / METRA / LSD / SAC on FoGWrapper observations).
@@ -96,6 +107,10 @@ class SkillSelection(gym.Wrapper):
     :param state_normalization: the fixed statistics the skill policy's states were normalised with
         in training; by default the model's own (``skill_policy.state_normalization``, None for raw
         states). The controller itself sees the raw state.
+    :param time_left: append the share of the episode's env steps left and end the episode as
+        terminated at the time limit (see above); False gives the paper's ``[state, goal]``.
+    :param max_episode_steps: the env steps of an episode, for ``time_left``; by default the env's
+        ``spec.max_episode_steps``.
     """
 
     def __init__(
@@ -106,6 +121,8 @@ class SkillSelection(gym.Wrapper):
         every: int = 50,
         deterministic: bool = True,
         state_normalization: StateStatistics | None = None,
+        time_left: bool = True,
+        max_episode_steps: int | None = None,
     ) -> None:
         super().__init__(env)
         if not isinstance(env.observation_space, spaces.Box) or len(env.observation_space.shape) != 1:
@@ -119,13 +136,21 @@ class SkillSelection(gym.Wrapper):
         self.state_normalization: StateStatistics | None = state_normalization or getattr(
             skill_policy, "state_normalization", None
         )
+        self.time_left = time_left
+        self.max_episode_steps = max_episode_steps or (env.spec.max_episode_steps if env.spec else None)
+        if time_left and (self.max_episode_steps is None or self.max_episode_steps < 1):
+            raise ValueError("time_left needs the episode length: pass max_episode_steps (the env's spec has none)")
         goal_dims = len(env.get_wrapper_attr("goal")) if _has_goal(env) else 0
-        low = np.concatenate([env.observation_space.low, np.full(goal_dims, -np.inf)]).astype(np.float32)
+        extra_low = [*np.full(goal_dims, -np.inf), *([0.0] if time_left else [])]
+        extra_high = [*np.full(goal_dims, np.inf), *([1.0] if time_left else [])]
         self.observation_space = spaces.Box(
-            low, np.concatenate([env.observation_space.high, np.full(goal_dims, np.inf)]).astype(np.float32), dtype=np.float32
+            np.concatenate([env.observation_space.low, extra_low]).astype(np.float32),
+            np.concatenate([env.observation_space.high, extra_high]).astype(np.float32),
+            dtype=np.float32,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.skills.dim,), dtype=np.float32)
         self._state: np.ndarray | None = None
+        self._env_steps = 0
 
     def skill_of(self, action: np.ndarray) -> np.ndarray:
         """The skill an action selects."""
@@ -137,11 +162,13 @@ class SkillSelection(gym.Wrapper):
 
     def _observe(self, state: np.ndarray) -> np.ndarray:
         goal = self.env.get_wrapper_attr("goal") if _has_goal(self.env) else np.zeros(0, np.float32)
-        return np.concatenate([np.asarray(state, dtype=np.float32), goal])
+        time = [max(0.0, 1.0 - self._env_steps / self.max_episode_steps)] if self.time_left else []  # type: ignore[operator]
+        return np.concatenate([np.asarray(state, dtype=np.float32), goal, np.asarray(time, dtype=np.float32)])
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         state, info = self.env.reset(seed=seed, options=options)
         self._state = np.asarray(state, dtype=np.float32)
+        self._env_steps = 0
         return self._observe(self._state), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -155,10 +182,14 @@ class SkillSelection(gym.Wrapper):
             low_action, _ = self.skill_policy.predict(np.concatenate([policy_state, skill]), deterministic=self.deterministic)
             state, reward, terminated, truncated, info = self.env.step(low_action)
             self._state = np.asarray(state, dtype=np.float32)
+            self._env_steps += 1
             total += float(reward)
             if terminated or truncated:
                 break
         info["skill"] = skill
+        if self.time_left and truncated and not terminated:
+            # the observation shows the time running out, so the time limit is the task's end
+            terminated, truncated, info["time_limit"] = True, False, True
         return self._observe(self._state), total, terminated, truncated, info
 
 

@@ -30,7 +30,7 @@ def test_skills_change_only_every_k_steps():
     policy = RecordingSkillPolicy(ContinuousSkills(2))
     env = SkillSelection(point_task(low=20.0, high=30.0), policy, every=5)
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (4,)  # [x, y, goal x, goal y]
+    assert obs.shape == (5,) and obs[-1] == 1.0  # [x, y, goal x, goal y, time left]
     for action in ([1.0, 0.0], [0.0, 3.0], [-1.0, -1.0]):
         env.step(np.array(action, dtype=np.float32))
     calls = np.array(policy.calls)
@@ -73,4 +73,26 @@ def test_the_skill_policy_sees_states_normalised_as_in_its_training():
     obs, _ = env.reset(seed=0)
     env.step(np.array([1.0, 0.0], dtype=np.float32))
     np.testing.assert_allclose(policy.states[0], (obs[:2] - [1.0, 2.0]) / [2.0, 4.0], rtol=1e-6)
-    assert obs.shape == (4,)  # the controller sees the raw state and the goal
+    assert obs.shape == (5,)  # the controller sees the raw state, the goal and the time left
+
+
+def test_the_time_left_counts_env_steps_and_its_limit_ends_the_task():
+    policy = RecordingSkillPolicy(ContinuousSkills(2))
+    env = SkillSelection(point_task(low=20.0, high=30.0), policy, every=20)  # PointNav: 50 steps an episode
+    env.reset(seed=0)
+    steps = [env.step(np.array([0.0, 1.0], dtype=np.float32)) for _ in range(3)]
+    assert [round(float(obs[-1]), 6) for obs, *_ in steps] == [0.6, 0.2, 0.0]  # the last choice ran 10 steps
+    assert [(terminated, truncated) for _, _, terminated, truncated, _ in steps] == [(False, False)] * 2 + [(True, False)]
+    assert steps[-1][-1]["time_limit"] and len(policy.calls) == 50
+    assert env.reset(seed=1)[0][-1] == 1.0
+
+    paper = SkillSelection(point_task(low=20.0, high=30.0), policy, every=25, time_left=False)
+    obs, _ = paper.reset(seed=0)
+    assert obs.shape == (4,)  # [state, goal]
+    ends = [paper.step(np.array([0.0, 1.0], dtype=np.float32))[2:4] for _ in range(2)]
+    assert ends == [(False, False), (False, True)]  # a truncation, as the env gave it
+
+    untimed = GoalReaching(gym.make("sb3_fog/PointNav-v0", max_episode_steps=None).unwrapped)
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        SkillSelection(untimed, policy)
+    assert SkillSelection(untimed, policy, max_episode_steps=100).observation_space.shape == (5,)

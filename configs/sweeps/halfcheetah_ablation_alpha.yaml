@@ -7,6 +7,8 @@
 # sweeps/halfcheetah_noflip.yaml, the sweep reuses those three FoG runs and trains the 6 others
 # (~2 hours), and one report covers the whole HalfCheetah study (the "default" FoG row is alpha 0).
 #   sb3-fog sweep configs/sweeps/halfcheetah_ablation_alpha.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
+# The runs in benchmarks/RESULTS.md stepped each epoch's 8 trajectories in 8 envs (the same schedule,
+# ~22 min per run here): add --set env.n_envs=8 --set 'algo_kwargs.train_freq=[200, step]'.
 name: halfcheetah_ablation_alpha
 base: ../halfcheetah_noflip.yaml
 profile: cpu
