@@ -55,35 +55,57 @@ def success_rate(controller: SAC, env: SkillSelection, episodes: int, seed: int)
     return successes / episodes
 
 
-def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool) -> dict:
+def rollouts(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> list[dict]:
+    """Goal and x after each choice of the first eval episodes: where the controller goes."""
+    shown = []
+    for episode in range(episodes):
+        obs, info = env.reset(seed=seed + episode)
+        goal, xs, done = float(info["goal"][0]), [], False
+        while not done:
+            action, _ = controller.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+            xs.append(round(float(obs[0]), 1))
+        shown.append({"goal": round(goal, 1), "x_after_each_choice": xs})
+    return shown
+
+
+def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool,
+        ent_coef: str, show: int) -> dict:
     model = load_model(path)
     statistics = getattr(model, "state_normalization", None) or (preset_statistics(HALFCHEETAH_ID) if preset else None)
     env = make_task(model, statistics, time_left)
     started = time.perf_counter()
     controller = SAC("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [256, 256]}, seed=seed,
-                     device="cpu", verbose=0)
+                     ent_coef=ent_coef if ent_coef.startswith("auto") else float(ent_coef), device="cpu", verbose=0)
     before = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
     controller.learn(steps)
     after = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
-    return {"skills": name, "model": path, "seed": seed, "controller_steps": steps, "env_steps_per_choice": 50,
-            "time_left": time_left, "success_before_training": before, "success_rate": after,
-            "eval_episodes": eval_episodes, "minutes": (time.perf_counter() - started) / 60}
+    row = {"skills": name, "model": path, "seed": seed, "controller_steps": steps, "env_steps_per_choice": 50,
+           "time_left": time_left, "ent_coef": ent_coef, "success_before_training": before, "success_rate": after,
+           "eval_episodes": eval_episodes, "minutes": (time.perf_counter() - started) / 60}
+    if show:
+        row["rollouts"] = rollouts(controller, make_task(model, statistics, time_left), show, seed=10_000)
+    return row
 
 
 def summary() -> None:
     rows = [json.loads(line) for line in RESULTS.read_text().splitlines() if line.strip()]
-    print("| skills | time left seen | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
+    print("| skills | time left seen | entropy coefficient | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
           "| untrained controller |")
-    print("|---|---|---:|---:|---|---|---|")
-    # rows of the first try (before SkillSelection's time_left) have no "time_left": it was off
-    groups = dict.fromkeys((row["skills"], row.get("time_left", False), row["controller_steps"]) for row in rows)
-    for name, time_left, steps in groups:
-        picked = [row for row in rows if (row["skills"], row.get("time_left", False), row["controller_steps"]) == (name, time_left, steps)]
+    print("|---|---|---|---:|---:|---|---|---|")
+    def group(row: dict) -> tuple:
+        # rows of the first try (before SkillSelection's time_left) have no "time_left": it was off
+        return row["skills"], row.get("time_left", False), row.get("ent_coef", "auto"), row["controller_steps"]
+
+    for key in dict.fromkeys(group(row) for row in rows):
+        name, time_left, ent_coef, steps = key
+        picked = [row for row in rows if group(row) == key]
         rates = np.array([row["success_rate"] for row in picked]) * 100
         before = np.array([row["success_before_training"] for row in picked]) * 100
         seeds = ",".join(str(row["seed"]) for row in picked)
         models = len({row["model"] for row in picked})
-        print(f"| {name} | {'yes' if time_left else 'no'} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
+        print(f"| {name} | {'yes' if time_left else 'no'} | {ent_coef} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
               f"| {before.mean():.1f}% |")
 
 
@@ -97,6 +119,9 @@ def main() -> None:
                         help="the models saw preset-normalised states but do not store their statistics")
     parser.add_argument("--no-time-left", action="store_true",
                         help="the paper's [state, goal] observation, time-limit truncations bootstrapped (the first try)")
+    parser.add_argument("--ent-coef", default="auto", help="SAC's entropy coefficient: auto (SB3's default) or a number")
+    parser.add_argument("--show-rollouts", type=int, default=0, metavar="N",
+                        help="record the goal and the x after each choice of the first N eval goals")
     parser.add_argument("--summary", action="store_true")
     args = parser.parse_args()
     if args.summary:
@@ -105,7 +130,8 @@ def main() -> None:
     th.set_num_threads(1)
     for seed in args.seeds:
         for name, path in args.model:
-            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset, not args.no_time_left)
+            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset, not args.no_time_left,
+                      args.ent_coef, args.show_rollouts)
             RESULTS.parent.mkdir(exist_ok=True)
             with RESULTS.open("a") as file:
                 file.write(json.dumps(row) + "\n")
