@@ -5,7 +5,7 @@ from sb3_fog.envs.pixel import PixelCheetahEnv
 from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, YELLOW
 from sb3_fog.experiments.config import ScoreConfig
 from sb3_fog.experiments.registry import build_score
-from sb3_fog.scores import FloorColourScore, pixel_cheetah_left_floor
+from sb3_fog.scores import FloorColourScore, pixel_cheetah_left_floor, pixel_cheetah_right_floor
 
 
 def frames_of(colour, brightness=1.0, rows=16):
@@ -46,8 +46,10 @@ def test_pixel_cheetah_frames_left_of_the_middle_are_desirable(x, expected):
     obs, *_ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
     env.close()
     assert pixel_cheetah_left_floor()(obs[None])[0] == expected
+    assert pixel_cheetah_right_floor(alpha=0.2)(obs[None])[0] == pytest.approx(0.2 if expected == 1.0 else 1.0)
 
 
-def test_configs_can_name_it():
-    score = build_score(ScoreConfig(name="pixel_cheetah_left_floor", kwargs={"alpha": 0.1}))
-    assert isinstance(score, FloorColourScore) and score.alpha == pytest.approx(0.1)
+@pytest.mark.parametrize("name", ["pixel_cheetah_left_floor", "pixel_cheetah_right_floor"])
+def test_configs_can_name_it(name):
+    score = build_score(ScoreConfig(name=name, kwargs={"alpha": 0.1}))
+    assert isinstance(score, FloorColourScore) and score.alpha == pytest.approx(0.1) and score.name == name

@@ -30,6 +30,7 @@ from sb3_fog.scores import (
     halfcheetah_not_flipped,
     halfcheetah_run_minus_flip,
     pixel_cheetah_left_floor,
+    pixel_cheetah_right_floor,
     point_north,
 )
 from sb3_fog.scores.clip import PRECISIONS
@@ -222,6 +223,7 @@ SCORES: dict[str, ScoreEntry] = {
     "dodont_instruction": ScoreEntry(make_instruction_score, make_instruction_score, _check_path),
     # the CPU stand-in for CLIP on the pixel cheetah's floor colours (sb3_fog/scores/floor_colour.py)
     "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor),
+    "pixel_cheetah_right_floor": ScoreEntry(pixel_cheetah_right_floor, pixel_cheetah_right_floor),
     # model and tokenizer are Python objects, not config values
     "clip": ScoreEntry(make_clip_score, CLIPScore.__init__, _check_clip, skip=("self", "model", "tokenizer")),
     "llm_file": ScoreEntry(make_llm_file_score, make_llm_file_score, _check_llm_file),

@@ -89,11 +89,22 @@ class FloorColourScore(Score):
         return np.where(self._desirable[nearest], 1.0, self.alpha).astype(np.float32)
 
 
+def _pixel_cheetah_floor(side: str, alpha: float) -> FloorColourScore:
+    from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
+
+    left, right = (BLUE, TEAL, GREEN), (YELLOW, ORANGE)
+    desirable, undesirable = (left, right) if side == "left" else (right, left)
+    return FloorColourScore(desirable=desirable, undesirable=undesirable, alpha=alpha, name=f"pixel_cheetah_{side}_floor")
+
+
 def pixel_cheetah_left_floor(alpha: float = 0.0) -> FloorColourScore:
     """The stand-in for CLIP's "The underneath plane is Green-Blue" vs "... Yellow-Orange" on
     ``sb3_fog/PixelCheetah-v0`` (avoid the right area): the floor's own colour stops as references."""
-    from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
+    return _pixel_cheetah_floor("left", alpha)
 
-    return FloorColourScore(
-        desirable=(BLUE, TEAL, GREEN), undesirable=(YELLOW, ORANGE), alpha=alpha, name="pixel_cheetah_left_floor"
-    )
+
+def pixel_cheetah_right_floor(alpha: float = 0.0) -> FloorColourScore:
+    """The mirror of :func:`pixel_cheetah_left_floor`: "Yellow-Orange" desirable, "Green-Blue" not
+    (avoid the left area). Where a method's skills lean left by themselves, as METRA's running-backwards
+    HalfCheetah skills do at our budgets, avoiding the left is the intention that tests the score."""
+    return _pixel_cheetah_floor("right", alpha)
