@@ -11,7 +11,7 @@
 # true x < 0 on 94.5% of frames, turning at x ~ 4.5 (benchmarks/RESULTS.md). The paper scores every
 # 2nd frame (N = 2). Evaluation: share of the coverage on the left (x < 0, region "west").
 # The 8 trajectories of an epoch run in 8 envs, scored in one batch (VecStateScoring).
-# 1,000 epochs (1.6M env steps, half the pixel run's 2,000 epochs) take ~44 min per run, two at a time:
+# 1,000 epochs (1.6M env steps, half the pixel run's 2,000 epochs) took 38.5 min per run, two at a time:
 #   sb3-fog sweep configs/sweeps/halfcheetah_frames_avoid_right.yaml --set epochs=1000 --workers 2 --out runs/hc_avoid_right
 # benchmarks/RESULTS.md has seeds 0 and 1, trained to 500 epochs by the sweep (--set epochs=500 --seeds 0 1;
 # at 500 epochs the skills had not yet reached the right area) and then on to 1,000 from their last checkpoint:
