@@ -3,7 +3,9 @@
 The body is placed at x in [-45, 45] (``set_state``) and takes a few random steps (each frame is a
 real observation, with a random posture); :func:`sb3_fog.scores.pixel_cheetah_left_floor` scores
 the frame; the label is the true x < 0 (the safe, "green-blue" half of the floor, the region the
-evaluation's safe state coverage uses). Writes ``benchmarks/results/floor_colour_score.json``.
+evaluation's safe state coverage uses). It also reports the softmax mode's graded score along x
+(mean per 5-unit bin, ``--temperature``) for both sides' scores: how much a start at x = 0 gets and
+how the score climbs towards the desirable side. Writes ``benchmarks/results/floor_colour_score.json``.
 
     MUJOCO_GL=egl python benchmarks/floor_colour_score.py --repeats 5
 """
@@ -20,7 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from sb3_fog.envs.pixel import PixelCheetahEnv  # noqa: E402
-from sb3_fog.scores import pixel_cheetah_left_floor  # noqa: E402
+from sb3_fog.scores import pixel_cheetah_left_floor, pixel_cheetah_right_floor  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "floor_colour_score.json"
 
@@ -40,18 +42,33 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="frames per position")
     parser.add_argument("--steps", type=int, default=5, help="random steps after placing the body")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--temperature", type=float, default=0.1, help="of the softmax mode")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     env = PixelCheetahEnv()
     score = pixel_cheetah_left_floor()
-    xs, scores = [], []
+    graded = {
+        side: make(mode="softmax", temperature=args.temperature)
+        for side, make in (("left", pixel_cheetah_left_floor), ("right", pixel_cheetah_right_floor))
+    }
+    xs, scores, frames = [], [], []
     for x in np.linspace(-45, 45, 91):
         for _ in range(args.repeats):
             frame, true_x = frame_at(env, float(x), rng, args.steps)
             xs.append(true_x)
+            frames.append(frame)
             scores.append(float(score(frame[None])[0]))
     env.close()
     xs, scores = np.array(xs), np.array(scores)
+    bins = np.arange(-45, 50, 5)
+    softmax = {"temperature": args.temperature, "bin_width": 5, "bins": {}}
+    for side, graded_score in graded.items():
+        values = graded_score(np.stack(frames))
+        softmax["bins"][f"pixel_cheetah_{side}_floor"] = {
+            f"{low:g}..{low + 5:g}": round(float(values[(xs >= low) & (xs < low + 5)].mean()), 4)
+            for low in bins[:-1]
+            if ((xs >= low) & (xs < low + 5)).any()
+        }
     left = xs < 0
     said_left = scores > 0.5
     # The x at which the score turns: the midpoint between the right-most "desirable" and the
@@ -64,7 +81,9 @@ def main() -> None:
         "agreement_outside_plus_minus_10": float((said_left == left)[np.abs(xs) > 10].mean()),
         "rightmost_desirable_x": float(xs[said_left].max()) if said_left.any() else None,
         "leftmost_undesirable_x": float(xs[~said_left].min()) if (~said_left).any() else None,
-        "command": f"python benchmarks/floor_colour_score.py --repeats {args.repeats} --steps {args.steps} --seed {args.seed}",
+        "softmax": softmax,
+        "command": f"python benchmarks/floor_colour_score.py --repeats {args.repeats} --steps {args.steps} --seed {args.seed}"
+        f" --temperature {args.temperature}",
     }
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps(result, indent=2) + "\n")

@@ -12,6 +12,11 @@
 # signal there, as in the paper's Quadruped no-flip ablation, where alpha = 0 stayed near the start
 # and alpha = 0.1 explored (appendix).
 #   sb3-fog sweep configs/sweeps/halfcheetah_frames_avoid_left.yaml --set epochs=500 --workers 2 --out runs/hc_avoid_left
+# The graded score (the stand-in's softmax mode, temperature 0.1; alpha is then unused): 0.04 just left
+# of the start, 0.25 in [0, 5], 0.80 in [5, 10] (docs/scores.md), so the reward already grows a little
+# to the right of the start:
+#   sb3-fog sweep configs/sweeps/halfcheetah_frames_avoid_left.yaml --set epochs=500 --set score.kwargs.mode=softmax \
+#       --workers 2 --out runs/hc_avoid_left_softmax
 name: halfcheetah_frames_avoid_left
 base: ../halfcheetah_noflip.yaml
 profile: cpu

@@ -164,14 +164,22 @@ def _check_alpha(kwargs: dict[str, Any], key: str) -> None:
         raise ConfigError(f"{key}.alpha", f"must be in [0, 1], got {alpha}")
 
 
-def _check_clip(kwargs: dict[str, Any], key: str) -> None:
+def _check_mode(kwargs: dict[str, Any], key: str) -> None:
+    """alpha, and the binary / softmax ``mode`` and its ``temperature`` (CLIP and its floor stand-in)."""
     _check_alpha(kwargs, key)
+    if kwargs.get("mode", "binary") not in MODES:
+        raise ConfigError(f"{key}.mode", f"must be one of {', '.join(MODES)}, got {kwargs['mode']!r}")
+    temperature = kwargs.get("temperature")
+    if isinstance(temperature, (int, float)) and not temperature > 0:
+        raise ConfigError(f"{key}.temperature", f"must be > 0, got {temperature}")
+
+
+def _check_clip(kwargs: dict[str, Any], key: str) -> None:
+    _check_mode(kwargs, key)
     try:
         clip_intentions(kwargs.get("intentions"))
     except ValueError as error:
         raise ConfigError(f"{key}.intentions", f"is not valid: {error}") from error
-    if kwargs.get("mode", "binary") not in MODES:
-        raise ConfigError(f"{key}.mode", f"must be one of {', '.join(MODES)}, got {kwargs['mode']!r}")
     if kwargs.get("precision", "fp32") not in PRECISIONS:
         raise ConfigError(f"{key}.precision", f"must be one of {', '.join(PRECISIONS)}, got {kwargs['precision']!r}")
 
@@ -222,8 +230,8 @@ SCORES: dict[str, ScoreEntry] = {
     # DoDont's frozen instruction network, from python -m sb3_fog.dodont train
     "dodont_instruction": ScoreEntry(make_instruction_score, make_instruction_score, _check_path),
     # the CPU stand-in for CLIP on the pixel cheetah's floor colours (sb3_fog/scores/floor_colour.py)
-    "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor),
-    "pixel_cheetah_right_floor": ScoreEntry(pixel_cheetah_right_floor, pixel_cheetah_right_floor),
+    "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor, _check_mode),
+    "pixel_cheetah_right_floor": ScoreEntry(pixel_cheetah_right_floor, pixel_cheetah_right_floor, _check_mode),
     # model and tokenizer are Python objects, not config values
     "clip": ScoreEntry(make_clip_score, CLIPScore.__init__, _check_clip, skip=("self", "model", "tokenizer")),
     "llm_file": ScoreEntry(make_llm_file_score, make_llm_file_score, _check_llm_file),

@@ -19,9 +19,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import torch as th
 
 from sb3_fog.scores.base import Score
-from sb3_fog.scores.image_text import latest_frame
+from sb3_fog.scores.image_text import MODES, latest_frame, scores_from_similarities
 
 RGB = tuple[float, float, float]
 
@@ -34,7 +35,14 @@ def _chromaticity(colours: np.ndarray) -> np.ndarray:
 
 class FloorColourScore(Score):
     """Scores frames by the colour of the floor in their bottom rows: 1 if nearer a desirable
-    reference colour than any undesirable one, else ``alpha``.
+    reference colour than any undesirable one, else ``alpha`` (binary, paper eq. fs); or the softmax
+    of the two negated distances (paper eq. softmax, with distances in place of CLIP's cosines).
+
+    The softmax mode is graded across a colour blend: 0.5 where the floor is as far from the
+    nearest desirable colour as from the nearest undesirable one, rising towards 1 as the floor
+    turns desirable. On a floor whose colour changes gradually this tells the policy which way
+    the desirable side lies even from deep inside the undesirable region, where the binary score
+    is a flat ``alpha``.
 
     Example (the pixel cheetah's "avoid the right area")::
 
@@ -45,11 +53,18 @@ class FloorColourScore(Score):
         >>> frames[1, 48:] = (240, 200, 30)  # yellow floor
         >>> score(frames).tolist()
         [1.0, 0.0]
+        >>> graded = FloorColourScore(desirable=(BLUE, TEAL, GREEN), undesirable=(YELLOW, ORANGE), mode="softmax")
+        >>> [round(value, 3) for value in graded(frames).tolist()]
+        [0.976, 0.024]
 
     :param desirable: reference RGB colours (in [0, 1]) of the floor where the agent should be.
     :param undesirable: reference RGB colours of the floor it should avoid.
-    :param alpha: the score of an undesirable frame (paper eq. fs).
+    :param alpha: the binary score of an undesirable frame (paper eq. fs).
     :param bottom_rows: the fraction of the frame's rows, counted from the bottom, that is averaged.
+    :param mode: ``"binary"`` or ``"softmax"``.
+    :param temperature: divides the chromaticity distances before the softmax. The pure colours
+        of the cheetah's floor lie 0.2-0.9 apart (green to yellow, across its border: 0.37); at the
+        default 0.1, a floor 0.1 nearer the desirable colour scores 0.73.
     :param name: the score's name in logs and errors.
     """
 
@@ -59,6 +74,8 @@ class FloorColourScore(Score):
         undesirable: Sequence[RGB],
         alpha: float = 0.0,
         bottom_rows: float = 0.25,
+        mode: str = "binary",
+        temperature: float = 0.1,
         name: str = "floor_colour",
     ) -> None:
         if not desirable or not undesirable:
@@ -70,10 +87,16 @@ class FloorColourScore(Score):
             raise ValueError(f"alpha must be in [0, 1], got {alpha}")
         if not 0.0 < bottom_rows <= 1.0:
             raise ValueError(f"bottom_rows must be in (0, 1], got {bottom_rows}")
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        if not temperature > 0:
+            raise ValueError(f"temperature must be > 0, got {temperature}")
         self._references = _chromaticity(references)
         self._desirable = np.arange(len(references)) < len(desirable)
         self.alpha = float(alpha)
         self.bottom_rows = float(bottom_rows)
+        self.mode = mode
+        self.temperature = float(temperature)
         self.name = name
 
     def floor_colours(self, frames: np.ndarray) -> np.ndarray:
@@ -85,26 +108,41 @@ class FloorColourScore(Score):
     def score_batch(self, states: np.ndarray) -> np.ndarray:
         colours = _chromaticity(self.floor_colours(states))
         distances = np.linalg.norm(colours[:, None, :] - self._references[None], axis=-1)
-        nearest = distances.argmin(axis=1)
-        return np.where(self._desirable[nearest], 1.0, self.alpha).astype(np.float32)
+        # the nearest desirable and the nearest undesirable colour play CLIP's two texts: similarity
+        # = -distance, shape (B, 1 intention, 2), through the same binary / softmax rule as CLIP
+        similarities = -np.stack(
+            [distances[:, self._desirable].min(axis=1), distances[:, ~self._desirable].min(axis=1)], axis=-1
+        )
+        scores = scores_from_similarities(
+            th.as_tensor(similarities[:, None, :]), mode=self.mode, alpha=self.alpha, temperature=self.temperature
+        )
+        return scores.numpy().astype(np.float32)
 
 
-def _pixel_cheetah_floor(side: str, alpha: float) -> FloorColourScore:
+def _pixel_cheetah_floor(side: str, alpha: float, mode: str, temperature: float) -> FloorColourScore:
     from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
 
     left, right = (BLUE, TEAL, GREEN), (YELLOW, ORANGE)
     desirable, undesirable = (left, right) if side == "left" else (right, left)
-    return FloorColourScore(desirable=desirable, undesirable=undesirable, alpha=alpha, name=f"pixel_cheetah_{side}_floor")
+    return FloorColourScore(
+        desirable=desirable,
+        undesirable=undesirable,
+        alpha=alpha,
+        mode=mode,
+        temperature=temperature,
+        name=f"pixel_cheetah_{side}_floor",
+    )
 
 
-def pixel_cheetah_left_floor(alpha: float = 0.0) -> FloorColourScore:
+def pixel_cheetah_left_floor(alpha: float = 0.0, mode: str = "binary", temperature: float = 0.1) -> FloorColourScore:
     """The stand-in for CLIP's "The underneath plane is Green-Blue" vs "... Yellow-Orange" on
-    ``sb3_fog/PixelCheetah-v0`` (avoid the right area): the floor's own colour stops as references."""
-    return _pixel_cheetah_floor("left", alpha)
+    ``sb3_fog/PixelCheetah-v0`` (avoid the right area): the floor's own colour stops as references.
+    ``mode``, ``alpha`` and ``temperature`` as in :class:`FloorColourScore`."""
+    return _pixel_cheetah_floor("left", alpha, mode, temperature)
 
 
-def pixel_cheetah_right_floor(alpha: float = 0.0) -> FloorColourScore:
+def pixel_cheetah_right_floor(alpha: float = 0.0, mode: str = "binary", temperature: float = 0.1) -> FloorColourScore:
     """The mirror of :func:`pixel_cheetah_left_floor`: "Yellow-Orange" desirable, "Green-Blue" not
     (avoid the left area). Where a method's skills lean left by themselves, as METRA's running-backwards
     HalfCheetah skills do at our budgets, avoiding the left is the intention that tests the score."""
-    return _pixel_cheetah_floor("right", alpha)
+    return _pixel_cheetah_floor("right", alpha, mode, temperature)
