@@ -13,8 +13,8 @@
 # The 8 trajectories of an epoch run in 8 envs, scored in one batch (VecStateScoring).
 # 1,000 epochs (1.6M env steps, half the pixel run's 2,000 epochs) took 38.5 min per run, two at a time:
 #   sb3-fog sweep configs/sweeps/halfcheetah_frames_avoid_right.yaml --set epochs=1000 --workers 2 --out runs/hc_avoid_right
-# benchmarks/RESULTS.md has seeds 0 and 1, trained to 500 epochs by the sweep (--set epochs=500 --seeds 0 1;
-# at 500 epochs the skills had not yet reached the right area) and then on to 1,000 from their last checkpoint:
+# benchmarks/RESULTS.md has seeds 0, 1 and 2, trained to 500 epochs by the sweep (--set epochs=500; seed 2 a day later;
+# at 500 epochs the skills had not yet reached the right area) and seed 0 then on to 1,000 from its last checkpoint:
 #   sb3-fog train runs/hc_avoid_right/default-fog-seed0/config.yaml --set epochs=1000 --resume --out runs/hc_avoid_right/default-fog-seed0
 name: halfcheetah_frames_avoid_right
 base: ../halfcheetah_noflip.yaml
