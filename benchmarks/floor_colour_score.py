@@ -51,23 +51,21 @@ def main() -> None:
         side: make(mode="softmax", temperature=args.temperature)
         for side, make in (("left", pixel_cheetah_left_floor), ("right", pixel_cheetah_right_floor))
     }
-    xs, scores, frames = [], [], []
+    xs, frames = [], []
     for x in np.linspace(-45, 45, 91):
         for _ in range(args.repeats):
             frame, true_x = frame_at(env, float(x), rng, args.steps)
             xs.append(true_x)
             frames.append(frame)
-            scores.append(float(score(frame[None])[0]))
     env.close()
-    xs, scores = np.array(xs), np.array(scores)
-    bins = np.arange(-45, 50, 5)
+    xs, frames = np.array(xs), np.stack(frames)
+    scores = score(frames)
+    in_bin = {f"{low:g}..{low + 5:g}": (xs >= low) & (xs < low + 5) for low in range(-45, 45, 5)}
     softmax = {"temperature": args.temperature, "bin_width": 5, "bins": {}}
     for side, graded_score in graded.items():
-        values = graded_score(np.stack(frames))
+        values = graded_score(frames)
         softmax["bins"][f"pixel_cheetah_{side}_floor"] = {
-            f"{low:g}..{low + 5:g}": round(float(values[(xs >= low) & (xs < low + 5)].mean()), 4)
-            for low in bins[:-1]
-            if ((xs >= low) & (xs < low + 5)).any()
+            label: round(float(values[mask].mean()), 4) for label, mask in in_bin.items() if mask.any()
         }
     left = xs < 0
     said_left = scores > 0.5

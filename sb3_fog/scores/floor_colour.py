@@ -22,7 +22,7 @@ import numpy as np
 import torch as th
 
 from sb3_fog.scores.base import Score
-from sb3_fog.scores.image_text import MODES, latest_frame, scores_from_similarities
+from sb3_fog.scores.image_text import check_mode_arguments, latest_frame, scores_from_similarities
 
 RGB = tuple[float, float, float]
 
@@ -83,14 +83,9 @@ class FloorColourScore(Score):
         references = np.asarray([*desirable, *undesirable], dtype=np.float64)
         if references.ndim != 2 or references.shape[1] != 3 or not ((references >= 0) & (references <= 1)).all():
             raise ValueError(f"reference colours must be RGB triples in [0, 1], got {references.tolist()}")
-        if not 0.0 <= alpha <= 1.0:
-            raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+        check_mode_arguments(mode, alpha, temperature)
         if not 0.0 < bottom_rows <= 1.0:
             raise ValueError(f"bottom_rows must be in (0, 1], got {bottom_rows}")
-        if mode not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-        if not temperature > 0:
-            raise ValueError(f"temperature must be > 0, got {temperature}")
         self._references = _chromaticity(references)
         self._desirable = np.arange(len(references)) < len(desirable)
         self.alpha = float(alpha)

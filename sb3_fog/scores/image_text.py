@@ -61,6 +61,16 @@ def scores_from_similarities(
     raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
 
 
+def check_mode_arguments(mode: str, alpha: float, temperature: float) -> None:
+    """Raise ``ValueError`` for arguments :func:`scores_from_similarities` cannot take."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+    if not temperature > 0:
+        raise ValueError(f"temperature must be > 0, got {temperature}")
+
+
 def latest_frame(states: np.ndarray) -> np.ndarray:
     """The most recent RGB frame of each state: ``(B, H, W, 3k)`` stacked frames -> ``(B, H, W, 3)``."""
     states = np.asarray(states)
@@ -93,12 +103,9 @@ class ImageTextScore(Score):
         batch_size: int = 64,
         name: str | None = None,
     ) -> None:
-        if mode not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-        if not 0.0 <= alpha <= 1.0:
-            raise ValueError(f"alpha must be in [0, 1], got {alpha}")
-        if temperature <= 0 or batch_size < 1:
-            raise ValueError("temperature must be > 0 and batch_size >= 1")
+        check_mode_arguments(mode, alpha, temperature)
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be >= 1, got {batch_size}")
         self.intentions = as_intentions(intentions)
         self.mode = mode
         self.alpha = float(alpha)
