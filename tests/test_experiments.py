@@ -1,5 +1,6 @@
 """The experiment command line: train -> eval -> report, resuming, sweeps (local pool, Ray) and config validation."""
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -332,6 +333,22 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
     model = METHODS[method].load(run / "model.zip", device="cpu")
     assert type(model) is METHODS[method]
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
+
+
+def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
+    # The config holds a path; metrics.json must also say which file was behind it, nested scores included.
+    score_file = tmp_path / "north.py"
+    score_file.write_text("def score(state):\n    return 1.0 if state[1] > 0 else 0.5\n")
+    digest = hashlib.sha256(score_file.read_bytes()).hexdigest()
+    nested = f"score={{name: noisy, kwargs: {{flip_probability: 0.1, score: {{name: llm_file, kwargs: {{path: {score_file}}}}}}}}}"
+    run = tmp_path / "run"
+    assert main(["train", str(TINY), "--out", str(run), "--set", "epochs=1", "--set", nested]) == 0
+    recorded = json.loads((run / "metrics.json").read_text())["run"]["score_files"]
+    assert recorded == {"score.kwargs.score.kwargs.path": {"path": str(score_file), "sha256": digest}}
+
+    plain_run = tmp_path / "plain"
+    assert main(["train", str(TINY), "--out", str(plain_run), "--set", "epochs=1"]) == 0
+    assert json.loads((plain_run / "metrics.json").read_text())["run"]["score_files"] == {}
 
 
 def test_methods_that_need_a_score_say_so():

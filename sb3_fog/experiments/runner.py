@@ -8,13 +8,16 @@ A run folder ``OUT`` holds::
     eval/                 the evaluation callback's figures and evaluations.jsonl
     model.zip             the final model
     skills.png            the final evaluation's trajectories
-    metrics.json          written last: the final metrics, the config, seed, wall-clock seconds
+    metrics.json          written last: the final metrics, the config, seed, wall-clock seconds, and the
+                          SHA-256 of each file the score config names (an instruction network, an LLM
+                          score file), so two runs naming one path with different files can be told apart
 
 ``metrics.json`` marks a finished run: sweeps skip a run that has one.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from collections.abc import Sequence
@@ -46,6 +49,27 @@ from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"
 EVALUATIONS_FILE = "eval/evaluations.jsonl"  # the periodic evaluations, one JSON line each
+
+
+def score_file_digests(kwargs: dict[str, Any], prefix: str = "score.kwargs") -> dict[str, dict[str, str]]:
+    """The SHA-256 of every existing file a score config's arguments name, by dotted key.
+
+    Nested score configs (the ``noisy`` score's ``score``) are searched too. The config records a
+    path, not the file: this is what tells runs apart whose path stayed the same while the file changed.
+
+    :param kwargs: a score config's ``kwargs``.
+    :param prefix: the dotted key of ``kwargs`` in the run config.
+    :return: ``{key: {"path": ..., "sha256": ...}}``, empty when no argument names a file.
+    """
+    digests: dict[str, dict[str, str]] = {}
+    for key, value in kwargs.items():
+        dotted = f"{prefix}.{key}"
+        if isinstance(value, dict):
+            digests.update(score_file_digests(value, dotted))
+        elif isinstance(value, str) and Path(value).is_file():
+            digest = hashlib.sha256(Path(value).read_bytes()).hexdigest()
+            digests[dotted] = {"path": value, "sha256": digest}
+    return digests
 
 
 class RunExistsError(RuntimeError):
@@ -129,6 +153,8 @@ def train(
     th.set_num_threads(config.torch_threads)
     session_start = time.perf_counter()
     score = build_score(config.score, seed=config.seed)
+    # Hashed when the score is built: the file this run learns from, even if it is replaced meanwhile.
+    provenance = {**(provenance or {}), "score_files": score_file_digests(config.score.kwargs)}
     start_steps = checkpoint.timesteps if checkpoint is not None else 0
     # A resumed session gets fresh env and torch seeds: it must not replay the first session's draws.
     session_seed = config.seed + start_steps
