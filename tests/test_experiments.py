@@ -3,6 +3,7 @@
 import hashlib
 import json
 import shutil
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -333,6 +334,21 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
     model = METHODS[method].load(run / "model.zip", device="cpu")
     assert type(model) is METHODS[method]
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
+
+
+def test_a_seed_reproduces_its_run_bit_for_bit_on_one_machine(tmp_path):
+    # 8 trajectories stepped in 8 envs, as the HalfCheetah baselines are: the same seed must give the
+    # same weights and metrics (what "rerun seed 2" relies on), another seed other weights.
+    def policy_bytes(seed: int, name: str) -> tuple[bytes, dict]:
+        run = tmp_path / name
+        overrides = ["--set", f"seed={seed}", "--set", "env.n_envs=8", "--set", "algo_kwargs.train_freq=[50, step]"]
+        assert main(["train", str(TINY), "--out", str(run), "--set", "epochs=2", *overrides]) == 0
+        with zipfile.ZipFile(run / "model.zip") as archive:
+            return archive.read("policy.pth"), json.loads((run / "metrics.json").read_text())["metrics"]
+
+    first, again, other = policy_bytes(0, "a"), policy_bytes(0, "b"), policy_bytes(1, "c")
+    assert first == again
+    assert first[0] != other[0]
 
 
 def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
