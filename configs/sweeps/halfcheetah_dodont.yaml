@@ -12,6 +12,9 @@
 # sweep (any models with such skills do: the FoG paper took its videos from FoG agents). DoDont+
 # relabels the frame pairs by the "not flipped" state score stored at recording (CLIP's stand-in:
 # no CLIP weights here). Batch 256 instead of DoDont's 1024 (a CPU step at 1024 took ~5 s).
+# Seeds 1 and 2 got new networks (the models above were lost): their commands and reports are in
+# benchmarks/results/halfcheetah_noflip/dodont_networks_seed{1,2}.json; each run's metrics.json
+# records the SHA-256 of the network it read (run.score_files; seed 2 on).
 #   R="--env sb3_fog/HalfCheetahFrames-v0 --frames-key frames --keep-score halfcheetah_not_flipped"
 #   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed1/model.zip $R \
 #       --episodes 4 --keep desirable --out runs/dodont/do.npz
