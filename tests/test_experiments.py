@@ -331,6 +331,7 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
     assert main(arguments) == 0
     report = json.loads((run / "metrics.json").read_text())
     assert report["config"]["method"] == method and report["total_timesteps"] == 800
+    assert report["run"]["score_files"] == {}  # no score file, or no score at all (METRA, LSD)
     model = METHODS[method].load(run / "model.zip", device="cpu")
     assert type(model) is METHODS[method]
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0

@@ -154,7 +154,8 @@ def train(
     session_start = time.perf_counter()
     score = build_score(config.score, seed=config.seed)
     # Hashed when the score is built: the file this run learns from, even if it is replaced meanwhile.
-    provenance = {**(provenance or {}), "score_files": score_file_digests(config.score.kwargs)}
+    digests = score_file_digests(config.score.kwargs) if config.score is not None else {}  # METRA, LSD: no score
+    provenance = {**(provenance or {}), "score_files": digests}
     start_steps = checkpoint.timesteps if checkpoint is not None else 0
     # A resumed session gets fresh env and torch seeds: it must not replay the first session's draws.
     session_seed = config.seed + start_steps
