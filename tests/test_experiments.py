@@ -339,15 +339,15 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
 
 def test_a_seed_reproduces_its_run_bit_for_bit_on_one_machine(tmp_path):
     # 8 trajectories stepped in 8 envs, as the HalfCheetah baselines are: the same seed must give the
-    # same weights and metrics (what "rerun seed 2" relies on), another seed other weights.
-    def policy_bytes(seed: int, name: str) -> tuple[bytes, dict]:
+    # same weights and metrics (what resuming or rerunning a seed relies on), another seed other weights.
+    def weights_and_metrics(seed: int, name: str) -> tuple[bytes, dict]:
         run = tmp_path / name
         overrides = ["--set", f"seed={seed}", "--set", "env.n_envs=8", "--set", "algo_kwargs.train_freq=[50, step]"]
         assert main(["train", str(TINY), "--out", str(run), "--set", "epochs=2", *overrides]) == 0
         with zipfile.ZipFile(run / "model.zip") as archive:
             return archive.read("policy.pth"), json.loads((run / "metrics.json").read_text())["metrics"]
 
-    first, again, other = policy_bytes(0, "a"), policy_bytes(0, "b"), policy_bytes(1, "c")
+    first, again, other = weights_and_metrics(0, "a"), weights_and_metrics(0, "b"), weights_and_metrics(1, "c")
     assert first == again
     assert first[0] != other[0]
 
