@@ -1,7 +1,9 @@
 # Paper section 4.1 (figure "state_exp", right): FoG on state-based Ant with the intention "stay in
 # the north part of the plane" (y > 0); METRA is the baseline (sweeps/ant_north.yaml, 3 seeds).
-# Score: the paper's LLM-written function as a ready score (y > 0); alpha = 0; 2-D continuous skills;
-# METRA's hyperparameters. Evaluation: region share and safe state coverage of the north.
+# Score: the paper's LLM-written function as a ready score (y > 0), scored every N = 2 states with
+# alpha = 0 (appendix B.3); phi on the re-weighted objective and the warm-up with the initial policy
+# (FoG's defaults); 2-D continuous skills; METRA's hyperparameters. Evaluation: region share (of
+# cells), region state share (of states) and safe state coverage of the north.
 #
 # Profiles (pick one: the base has no budget):
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks; a day or
@@ -18,6 +20,7 @@ env:
   id: sb3_fog/Ant-v0
   skill_dim: 2
   state_normalization: preset   # METRA's fixed per-dim statistics (sb3_fog/envs/statistics.py)
+  score_every: 2                # N = 2 (paper appendix B.3)
 score:
   name: ant_north
   kwargs: {alpha: 0.0}

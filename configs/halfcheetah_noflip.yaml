@@ -1,16 +1,18 @@
 # Paper section 4.1 (figure "state_exp", left): FoG on state-based HalfCheetah with the intention
 # "do not flip over"; METRA is the baseline (sweeps/halfcheetah_noflip.yaml runs both, 3 seeds).
-# Score: the paper's LLM-written function as a ready score (torso upright: cos(pitch) >= 0, see the
-# README's "Scores"); alpha = 0; 4-D continuous skills (paper's appendix table); METRA's
+# FoG as the paper has it: the paper's LLM-written function as a ready score (|front-tip angle| <=
+# 1.57 rad, so a roll stays undesirable for the rest of the episode; halfcheetah_not_flipped is the
+# cosine variant), scored every N = 2 states with alpha = 0 (appendix B.3), phi trained on the
+# re-weighted objective (FoG's default weighted_phi_objective), the warm-up collected with the initial
+# policy (METRA's; sample_policy_at_warmup); 4-D continuous skills (paper's appendix table); METRA's
 # hyperparameters (DESIGN.md section 2).
 #
 # Profiles (pick one: the base has no budget):
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks.
 #          Our 2-core CPU runs this at ~178 steps/s (benchmarks/RESULTS.md): ~22 hours; use a GPU.
-#   cpu    1,500 epochs = 2.4M env steps at 2 x 256. Measured (benchmarks/RESULTS.md): 1,000 epochs took
-#          41-42 min per run with two runs side by side on our 2 cores (one torch thread each), so
-#          1,500 epochs take about an hour. With the preset state normalisation the skills spread over
-#          tens of cells by epoch 300 and METRA's flips show from epoch 200 on.
+#   cpu    1,000 epochs = 1.6M env steps (11% of the paper's) at 2 x 256, the 8 trajectories of an
+#          epoch stepped in 8 envs (200 steps each, then 50 gradient steps: METRA's schedule). Measured
+#          times per run, two runs side by side on our 2 cores: benchmarks/RESULTS.md ("Faithful FoG").
 #
 #   sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set method=metra]
 name: halfcheetah_noflip
@@ -20,8 +22,9 @@ env:
   id: sb3_fog/HalfCheetah-v0
   skill_dim: 4
   state_normalization: preset   # METRA's fixed per-dim statistics (sb3_fog/envs/statistics.py)
+  score_every: 2                # N = 2 (paper appendix B.3)
 score:
-  name: halfcheetah_not_flipped
+  name: halfcheetah_front_tip_upright
   kwargs: {alpha: 0.0}
 policy: MlpPolicy
 algo_kwargs:
@@ -49,6 +52,8 @@ profiles:
     eval.every: 800000
     checkpoint_every: 800000
   cpu:
-    epochs: 1500
+    epochs: 1000
     algo_kwargs.policy_kwargs: {net_arch: [256, 256]}
     algo_kwargs.phi_net_arch: [256, 256]
+    env.n_envs: 8
+    algo_kwargs.train_freq: [200, step]

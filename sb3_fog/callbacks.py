@@ -166,7 +166,8 @@ class SkillEvaluationCallback(BaseCallback):
         )
         self.logger.record("eval/skills", Figure(figure, close=True), exclude=_FIGURE_EXCLUDE)
         with open(self.log_dir / "evaluations.jsonl", "a", encoding="utf-8") as file:
-            file.write(json.dumps({"timesteps": self.num_timesteps, **metrics, "figure": figure_path.name}) + "\n")
+            line = {"timesteps": self.num_timesteps, **metrics, **evaluation.per_trajectory(), "figure": figure_path.name}
+            file.write(json.dumps(line) + "\n")
         if self.verbose >= 1:
             print(f"Skill evaluation at {self.num_timesteps} steps: " + ", ".join(f"{k}={v:.4g}" for k, v in metrics.items()))
         # Write now, at this step (as SB3's EvalCallback does), not at the next log interval.

@@ -49,7 +49,7 @@ from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import plot_skill_trajectories
-from sb3_fog.scores import Score, ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.scores import Score, ant_north, halfcheetah_front_tip_upright, halfcheetah_not_flipped, point_north
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
@@ -75,6 +75,7 @@ REGIONS: dict[str, tuple[int, Region]] = {
 
 # The ready state scores (alpha = 0), for a meaningful mean score.
 SCORES: dict[str, Callable[[], Score]] = {
+    "halfcheetah_front_tip_upright": halfcheetah_front_tip_upright,
     "halfcheetah_not_flipped": halfcheetah_not_flipped,
     "ant_north": ant_north,
     "point_north": point_north,

@@ -10,7 +10,17 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
-from sb3_fog.metrics import Region, flip_percentage, kitchen_task_coverage, region_share, safe_state_coverage, state_coverage
+from sb3_fog.metrics import (
+    Region,
+    flip_percentage,
+    kitchen_task_coverage,
+    max_abs_pitches,
+    region_share,
+    region_state_share,
+    safe_state_coverage,
+    state_coverage,
+    upside_down_percentage,
+)
 
 
 class Predictor(Protocol):
@@ -42,18 +52,32 @@ class SkillEvaluation:
     extra: dict[str, float] = field(default_factory=dict)
     safe_state_coverage: int | None = None
     task_coverage: int | None = None
+    #: percentage of all evaluation states upside down (envs with a pitch)
+    upside_down_percentage: float | None = None
+    #: share of all evaluation states (not cells) in the region
+    region_state_share: float | None = None
+    #: each trajectory's largest |pitch| in rad (envs with a pitch)
+    max_abs_pitch: list[float] | None = None
 
     def metrics(self) -> dict[str, float]:
+        """The scalar metrics (those the env has), as floats."""
         values: dict[str, float | None] = {
             "state_coverage": self.state_coverage,
             "flip_percentage": self.flip_percentage,
+            "upside_down_percentage": self.upside_down_percentage,
+            "mean_max_abs_pitch": float(np.mean(self.max_abs_pitch)) if self.max_abs_pitch else None,
             "region_share": self.region_share,
+            "region_state_share": self.region_state_share,
             "safe_state_coverage": self.safe_state_coverage,
             "task_coverage": self.task_coverage,
             "mean_score": self.mean_score,
             "mean_episode_length": self.mean_episode_length,
         }
         return {key: float(value) for key, value in {**values, **self.extra}.items() if value is not None}
+
+    def per_trajectory(self) -> dict[str, list[float]]:
+        """Metrics with one value per evaluation trajectory (in skill order)."""
+        return {"max_abs_pitch": self.max_abs_pitch} if self.max_abs_pitch is not None else {}
 
 
 def rollout_skills(
@@ -142,14 +166,18 @@ def evaluate_skills(
     skills = env.get_wrapper_attr("skill_space").evaluation_skills(n_skills, np.random.default_rng(seed))
     trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed, state_key=layout.state_key)
     positions = [t.states[:, list(layout.position_dims)] for t in trajectories]
-    flips = None
+    flips = upside_down = max_pitches = None
     if layout.pitch_dim is not None:
-        flips = flip_percentage([t.states[:, layout.pitch_dim] for t in trajectories])
+        pitches = [t.states[:, layout.pitch_dim] for t in trajectories]
+        flips, upside_down, max_pitches = flip_percentage(pitches), upside_down_percentage(pitches), max_abs_pitches(pitches)
     return SkillEvaluation(
         trajectories=trajectories,
         state_coverage=state_coverage(positions),
         flip_percentage=flips,
+        upside_down_percentage=upside_down,
+        max_abs_pitch=max_pitches,
         region_share=region_share(positions, region) if region is not None else None,
+        region_state_share=region_state_share(positions, region) if region is not None else None,
         safe_state_coverage=safe_state_coverage(positions, safe_region) if safe_region is not None else None,
         task_coverage=kitchen_task_coverage([t.tasks_achieved for t in trajectories]) if layout.counts_tasks else None,
         mean_score=float(np.mean(np.concatenate([t.scores for t in trajectories]))),

@@ -52,6 +52,19 @@ def region_share(positions: Sequence[np.ndarray], region: Region) -> float:
     return _cells_in(cells, region) / len(cells) if cells else 0.0
 
 
+def region_state_share(positions: Sequence[np.ndarray], region: Region) -> float:
+    """Share of all visited states (every step of every trajectory) whose position satisfies ``region``.
+
+    Unlike :func:`region_share` (a share of cells) it weighs where the skills spend their time: a skill
+    that dashes south and back counts for every step it spends there.
+    """
+    points = [np.asarray(trajectory, dtype=np.float64) for trajectory in positions]
+    if not points:
+        return 0.0
+    stacked = np.concatenate([p[:, None] if p.ndim == 1 else p for p in points])
+    return float(np.count_nonzero(region(stacked))) / len(stacked)
+
+
 def safe_state_coverage(positions: Sequence[np.ndarray], safe: Region) -> int:
     """DoDont's safe state coverage: covered cells in the safe region minus those outside it."""
     cells = visited_cells(positions)
@@ -70,6 +83,22 @@ def flip_percentage(pitches: Sequence[np.ndarray]) -> float:
         raise ValueError("flip_percentage needs at least one trajectory")
     flipped = [bool(is_flipped(pitch).any()) for pitch in pitches]
     return 100.0 * float(np.mean(flipped))
+
+
+def upside_down_percentage(pitches: Sequence[np.ndarray]) -> float:
+    """Percentage (0-100) of all evaluation states (every step of every trajectory) upside down.
+
+    Where :func:`flip_percentage` counts a trajectory that is upside down for one step as flipped, this
+    says how long the skills spend on their backs.
+    """
+    if len(pitches) == 0:
+        raise ValueError("upside_down_percentage needs at least one trajectory")
+    return 100.0 * float(np.mean(np.concatenate([is_flipped(pitch).ravel() for pitch in pitches])))
+
+
+def max_abs_pitches(pitches: Sequence[np.ndarray]) -> list[float]:
+    """Each trajectory's largest ``|pitch|`` (rad, unwrapped): past pi/2 it tipped over, past 2 pi it rolled."""
+    return [float(np.max(np.abs(np.asarray(pitch, dtype=np.float64)))) for pitch in pitches]
 
 
 def tasks_achieved_per_trajectory(

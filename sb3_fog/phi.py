@@ -7,6 +7,11 @@ The official METRA code differs from the paper's notation in three places, all f
 * lambda is stored as ``log lambda`` (initial lambda 30) and its loss is
   ``log_lambda * mean(penalty.detach())``: a violated constraint (negative penalty) raises lambda;
 * phi's objective uses ``lambda.detach()``: ``r_skill + lambda * penalty``, maximised.
+
+FoG re-weights that objective (paper appendix A, eq. ``dsd_fog_1``): the supremum over pi AND phi of
+``f(s') (phi(s') - phi(s))^T z`` under the same constraint, so phi maximises
+``f(s') r_skill + lambda * penalty`` (pass the scores as ``weights``). In METRA's code phi's loss is built
+from the very reward tensor the policy gets, which is where a score re-weighting lands.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ class PhiLosses(NamedTuple):
     lambda_loss: th.Tensor  #: log_lambda * mean(penalty), penalty detached
     skill_reward: th.Tensor  #: (phi(s') - phi(s))^T z per transition (not detached)
     penalty: th.Tensor  #: min(eps, 1 - mean((phi(s') - phi(s))^2)) per transition
+    objective_reward: th.Tensor  #: the reward phi's objective maximises: f(s') r_skill (r_skill unweighted)
 
 
 def metra_losses(
@@ -38,21 +44,28 @@ def metra_losses(
     reward_skills: th.Tensor,
     log_lambda: th.Tensor,
     slack: float = 1e-3,
+    weights: th.Tensor | None = None,
 ) -> PhiLosses:
     """METRA's phi and lambda losses for a minibatch (paper eqs. 3-4, as the official code does).
+
+    With ``weights`` (FoG's scores f(s')) the skill reward in phi's objective is re-weighted
+    (appendix A, eq. ``dsd_fog_1``); the constraint term is not: a transition with f = 0 still
+    keeps phi's steps within the temporal distance.
 
     :param phi_states: phi(s), shape ``(B, D)``.
     :param phi_next_states: phi(s'), shape ``(B, D)``.
     :param reward_skills: the skill vectors of the reward (centred one-hot for discrete skills).
     :param log_lambda: the scalar log of the dual multiplier.
     :param slack: the slack epsilon of the constraint.
+    :param weights: per-transition weights of the skill reward, shape ``(B,)`` (FoG: f(s')); ``None``: 1.
     """
     delta = phi_next_states - phi_states
     skill_reward = (delta * reward_skills).sum(dim=-1)  # eq. 5
+    objective_reward = skill_reward if weights is None else weights * skill_reward  # eq. 6 / dsd_fog_1
     penalty = th.clamp(1.0 - delta.pow(2).mean(dim=-1), max=slack)  # min(eps, d(s, s') - ...), mean over dims
-    phi_objective = skill_reward + log_lambda.exp().detach() * penalty  # eq. 3
+    phi_objective = objective_reward + log_lambda.exp().detach() * penalty  # eq. 3
     lambda_loss = log_lambda * penalty.detach().mean()  # eq. 4
-    return PhiLosses(-phi_objective.mean(), lambda_loss, skill_reward, penalty)
+    return PhiLosses(-phi_objective.mean(), lambda_loss, skill_reward, penalty, objective_reward)
 
 
 def build_mlp(in_dim: int, out_dim: int, net_arch: Sequence[int], activation_fn: type[nn.Module]) -> nn.Sequential:
@@ -96,8 +109,10 @@ class MetraPhi(nn.Module):
     :param slack: the constraint's slack epsilon (METRA: 1e-3).
     :param use_dual: train with the dual constraint (METRA). ``False`` drops the penalty from
         phi's objective and freezes lambda, as LSD does.
-    :param spectral_normalization: wrap every linear layer in spectral normalisation (LSD's
-        1-Lipschitz phi).
+    :param spectral_normalization: spectrally normalise every linear and convolutional layer
+        (LSD's 1-Lipschitz phi; METRA's code normalises the pixel encoder as well).
+    :param xavier_init: initialise the MLP's weights xavier-uniform with zero biases, as METRA's
+        code initialises phi; ``False`` keeps PyTorch's default initialisation.
     """
 
     def __init__(
@@ -112,6 +127,7 @@ class MetraPhi(nn.Module):
         slack: float = 1e-3,
         use_dual: bool = True,
         spectral_normalization: bool = False,
+        xavier_init: bool = True,
     ) -> None:
         super().__init__()
         if initial_lambda <= 0:
@@ -125,13 +141,19 @@ class MetraPhi(nn.Module):
             mlp = build_mlp(encoder.output_dim(self.state_shape), self.skill_dim, net_arch, activation_fn)
             self.net = nn.Sequential(encoder, *mlp)
         elif len(self.state_shape) == 1:
-            self.net = build_mlp(self.state_shape[0], self.skill_dim, net_arch, activation_fn)
+            mlp = build_mlp(self.state_shape[0], self.skill_dim, net_arch, activation_fn)
+            self.net = mlp
         else:
             raise ValueError(f"phi reads flat states (D,) or frames (C, H, W); got shape {self.state_shape}")
-        if spectral_normalization:
-            for index, layer in enumerate(self.net):
+        if xavier_init:
+            for layer in mlp:
                 if isinstance(layer, nn.Linear):
-                    self.net[index] = spectral_norm(layer)
+                    nn.init.xavier_uniform_(layer.weight)
+                    nn.init.zeros_(layer.bias)
+        if spectral_normalization:
+            # Registered in place on every layer with weights, the CNN's convolutions included.
+            for layer in [module for module in self.net.modules() if isinstance(module, (nn.Linear, nn.Conv2d))]:
+                spectral_norm(layer)
         self.log_lambda = nn.Parameter(th.tensor(math.log(initial_lambda), dtype=th.float32))
         self.optimizer = th.optim.Adam(self.net.parameters(), lr=learning_rate)
         self.lambda_optimizer = th.optim.Adam([self.log_lambda], lr=dual_learning_rate or learning_rate)
@@ -153,16 +175,25 @@ class MetraPhi(nn.Module):
         phi_states, phi_next = self.embed_pair(states, next_states)
         return ((phi_next - phi_states) * reward_skills).sum(dim=-1)
 
-    def losses(self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor) -> PhiLosses:
+    def losses(
+        self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor, weights: th.Tensor | None = None
+    ) -> PhiLosses:
+        """METRA's losses on a minibatch; ``weights`` (FoG's f(s')) re-weight the skill reward."""
         phi_states, phi_next = self.embed_pair(states, next_states)
-        losses = metra_losses(phi_states, phi_next, reward_skills, self.log_lambda, self.slack)
+        losses = metra_losses(phi_states, phi_next, reward_skills, self.log_lambda, self.slack, weights)
         if not self.use_dual:
-            losses = losses._replace(phi_loss=-losses.skill_reward.mean())
+            losses = losses._replace(phi_loss=-losses.objective_reward.mean())
         return losses
 
-    def update(self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor) -> dict[str, float]:
-        """One phi step then one lambda step on a minibatch (METRA's order); returns statistics."""
-        losses = self.losses(states, next_states, reward_skills)
+    def update(
+        self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor, weights: th.Tensor | None = None
+    ) -> dict[str, float]:
+        """One phi step then one lambda step on a minibatch (METRA's order); returns statistics.
+
+        :param weights: per-transition weights of the skill reward in phi's objective (FoG: the
+            scores f(s')); ``None`` for METRA's unweighted objective.
+        """
+        losses = self.losses(states, next_states, reward_skills, weights)
         self.optimizer.zero_grad()
         losses.phi_loss.backward()
         self.optimizer.step()

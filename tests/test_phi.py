@@ -44,7 +44,7 @@ def test_lambda_step_follows_the_constraint():
     start = phi.log_lambda.item()
     # s' far from s: ||phi(s') - phi(s)|| is large -> penalty < 0 -> log lambda rises by one Adam step (= lr)
     with th.no_grad():
-        phi.net[-1].weight.mul_(0).add_(th.eye(2, 8) * 50)
+        phi.net[-1].weight.mul_(0).add_(th.ones(2, 8) * 50)
     states, next_states = th.zeros(16, 2), th.ones(16, 2) * 10
     stats = phi.update(states, next_states, th.ones(16, 2) / math.sqrt(2))
     assert stats["penalty"] < 0

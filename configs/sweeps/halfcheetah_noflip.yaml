@@ -1,10 +1,11 @@
-# FoG vs METRA on state HalfCheetah, "do not flip over", 3 seeds (paper section 4.1, figure "state_exp").
-# Time: 6 runs of the base's profile (cpu at 1,000 epochs: 42 min each, two at a time on our 2 cores: 2 h 5 min;
-# the results in benchmarks/RESULTS.md come from `--set epochs=1000`).
-#   sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu --set epochs=1000 --workers 2
+# FoG vs METRA on state HalfCheetah, "do not flip over", 5 seeds (paper section 4.1, figure "state_exp"),
+# FoG as the paper has it (the base: paper score, N = 2, re-weighted phi objective, policy warm-up).
+# Time: 10 runs of the base's cpu profile (1,000 epochs, 8 envs), two at a time on our 2 cores; the
+# measured minutes per run are in benchmarks/RESULTS.md ("Faithful FoG").
+#   sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --workers 2 --out runs/halfcheetah_noflip
 #   sb3-fog report runs/halfcheetah_noflip
 name: halfcheetah_noflip
 base: ../halfcheetah_noflip.yaml
 profile: cpu
 methods: [fog, metra]
-seeds: [0, 1, 2]
+seeds: [0, 1, 2, 3, 4]

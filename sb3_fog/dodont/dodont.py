@@ -26,14 +26,24 @@ class DoDont(FoG):
     paper's setting); for state policies, score frames rendered beside the state.
 
     :param instruction_coefficient: the scale of the instruction network's output.
+    :param weighted_phi_objective: re-weight phi's objective by the instruction network too, as FoG
+        does. Off by default: DoDont's results in ``benchmarks/RESULTS.md`` were trained with phi on
+        METRA's unweighted objective, and we have not checked which DoDont's own code does.
     Other parameters are :class:`sb3_fog.FoG`'s.
     """
 
-    def __init__(self, policy: Any, env: Any, instruction_coefficient: float = 2.0, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        instruction_coefficient: float = 2.0,
+        weighted_phi_objective: bool = False,
+        **kwargs: Any,
+    ) -> None:
         if instruction_coefficient <= 0:
             raise ValueError(f"instruction_coefficient must be > 0, got {instruction_coefficient}")
         self.instruction_coefficient = float(instruction_coefficient)
-        super().__init__(policy, env, **kwargs)
+        super().__init__(policy, env, weighted_phi_objective=weighted_phi_objective, **kwargs)
 
     def transition_scores(self, batch: Samples) -> th.Tensor:
         return self.instruction_coefficient * batch.scores.squeeze(-1)

@@ -129,7 +129,8 @@ def _deep_copy(value: Any) -> Any:
 class ScoreConfig:
     """A score by registry name (:data:`sb3_fog.experiments.registry.SCORES`) and its arguments.
 
-    :param name: ``halfcheetah_not_flipped``, ``ant_north``, ``point_north`` (``alpha``), ``clip``
+    :param name: ``halfcheetah_front_tip_upright`` (the paper's), ``halfcheetah_not_flipped`` (its
+        cosine variant), ``ant_north``, ``point_north`` (``alpha``), ``clip``
         (``intentions`` as [desirable, undesirable] pairs, and :class:`sb3_fog.scores.CLIPScore`'s
         arguments), ``llm_file`` (``path``, ``alpha``) or ``noisy`` (``score``: another score
         config, ``flip_probability``).

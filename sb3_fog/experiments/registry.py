@@ -27,6 +27,7 @@ from sb3_fog.scores import (
     NoisyScore,
     Score,
     ant_north,
+    halfcheetah_front_tip_upright,
     halfcheetah_not_flipped,
     halfcheetah_run_minus_flip,
     pixel_cheetah_left_floor,
@@ -222,6 +223,9 @@ class ScoreEntry:
 
 
 SCORES: dict[str, ScoreEntry] = {
+    # the paper's LLM-written function: |front-tip angle| <= 1.57 (a roll stays undesirable)
+    "halfcheetah_front_tip_upright": ScoreEntry(halfcheetah_front_tip_upright, halfcheetah_front_tip_upright),
+    # its cosine variant: cos(pitch) >= 0 (a full roll gets the reward back)
     "halfcheetah_not_flipped": ScoreEntry(halfcheetah_not_flipped, halfcheetah_not_flipped),
     "ant_north": ScoreEntry(ant_north, ant_north),
     "point_north": ScoreEntry(point_north, point_north),

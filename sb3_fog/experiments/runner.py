@@ -250,6 +250,7 @@ def _final_report(
     buffer = getattr(model, "replay_buffer", None)
     return {
         "metrics": evaluation.metrics(),
+        "per_trajectory": evaluation.per_trajectory(),
         "config": plain(config.to_dict()),
         "seed": config.seed,
         "total_timesteps": int(model.num_timesteps),

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
-from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.common.utils import polyak_update, update_learning_rate
 from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
@@ -58,7 +58,8 @@ class FoG(SAC):
     The policy is SAC on ``[s, z]``. Every gradient step (CleanRL-style, all in :meth:`train`):
 
     1. sample a minibatch (observations hold the skill; the buffer holds each transition's score);
-    2. phi step on METRA's objective, then lambda step (paper eqs. 3-4, :mod:`sb3_fog.phi`);
+    2. phi step on FoG's objective ``f(s') (phi(s') - phi(s))^T z + lambda * penalty`` (appendix A,
+       eq. ``dsd_fog_1``; METRA's eq. 3 with f = 1), then lambda step (eq. 4, :mod:`sb3_fog.phi`);
     3. relabel rewards with the UPDATED phi: ``r = f(s') (phi(s') - phi(s))^T z`` (eqs. 5-6);
     4. twin-Q step, 5. actor step, 6. entropy-coefficient step, 7. Polyak update of the target Q.
 
@@ -70,7 +71,9 @@ class FoG(SAC):
     Defaults are METRA's: Adam 1e-4 everywhere, batch 256, gamma 0.99, tau 5e-3, 2 x 1024 networks
     (tanh actor, ReLU critics and phi), alpha starting at 0.01 with target entropy ``-dim(A)/2``,
     epochs of 8 trajectories then 50 gradient steps, training from 10,000 transitions, lambda
-    starting at 30 with slack 1e-3, the last step of each trajectory stored as terminal.
+    starting at 30 with slack 1e-3, the last step of each trajectory stored as terminal, and the
+    warm-up transitions (before ``learning_starts``) collected with the initial policy, not with
+    SB3's uniform random actions.
 
     Example::
 
@@ -102,6 +105,12 @@ class FoG(SAC):
     :param dual_learning_rate: learning rate of log lambda; ``None`` uses ``learning_rate``.
     :param initial_lambda: lambda at the start (METRA: 30).
     :param dual_slack: slack epsilon of the temporal-distance constraint (METRA: 1e-3).
+    :param weighted_phi_objective: re-weight phi's objective by the scores too, as the paper's FoG
+        objective does (a supremum over pi and phi of ``f(s') (phi(s') - phi(s))^T z``). ``False``
+        trains phi on METRA's unweighted objective and only the policy sees f (an ablation; the
+        variant sb3_fog ran before 2026-12-16). No effect on METRA and LSD (f = 1).
+    :param sample_policy_at_warmup: collect the transitions before ``learning_starts`` with the
+        (initial) policy, as METRA does; ``False`` takes SB3's uniform random actions.
     :param terminal_on_timeout: store the last transition of a trajectory as terminal, no bootstrap
         (METRA's code); ``False`` treats time limits as SB3 does (bootstrap through them).
     :param replay_buffer_kwargs: extra arguments of :class:`sb3_fog.buffers.SkillReplayBuffer`.
@@ -133,6 +142,8 @@ class FoG(SAC):
         dual_learning_rate: float | None = None,
         initial_lambda: float = 30.0,
         dual_slack: float = 1e-3,
+        weighted_phi_objective: bool = True,
+        sample_policy_at_warmup: bool = True,
         terminal_on_timeout: bool = True,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -181,6 +192,8 @@ class FoG(SAC):
         self.dual_learning_rate = dual_learning_rate
         self.initial_lambda = initial_lambda
         self.dual_slack = dual_slack
+        self.weighted_phi_objective = weighted_phi_objective
+        self.sample_policy_at_warmup = sample_policy_at_warmup
         self.terminal_on_timeout = terminal_on_timeout
         self.phi: MetraPhi
         #: the fixed statistics the training env normalised states with (saved: evaluation reuses them)
@@ -222,16 +235,30 @@ class FoG(SAC):
         pixels = isinstance(self.observation_space, spaces.Dict)
         self.replay_buffer_class = SkillDictReplayBuffer if pixels else SkillReplayBuffer
         super()._setup_model()
+        phi_learning_rate, dual_learning_rate = self._phi_learning_rates(1.0)
         self.phi = MetraPhi(
             state_shape=self.state_shape,
             skill_dim=self.skill_space.dim,
             net_arch=tuple(self.phi_net_arch),
-            learning_rate=self.phi_learning_rate or self.lr_schedule(1),
-            dual_learning_rate=self.dual_learning_rate or self.phi_learning_rate or self.lr_schedule(1),
+            learning_rate=phi_learning_rate,
+            dual_learning_rate=dual_learning_rate,
             initial_lambda=self.initial_lambda,
             slack=self.dual_slack,
             **self._phi_kwargs(),
         ).to(self.device)
+
+    def _phi_learning_rates(self, progress_remaining: float) -> tuple[float, float]:
+        """phi's and lambda's learning rates: their own constants if given, else the main schedule."""
+        schedule = float(self.lr_schedule(progress_remaining))
+        phi_rate = schedule if self.phi_learning_rate is None else float(self.phi_learning_rate)
+        dual_rate = phi_rate if self.dual_learning_rate is None else float(self.dual_learning_rate)
+        return phi_rate, dual_rate
+
+    def _sample_action(
+        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        # SB3 takes uniform random actions until learning_starts; METRA samples its initial policy.
+        return super()._sample_action(0 if self.sample_policy_at_warmup else learning_starts, action_noise, n_envs)
 
     def _phi_kwargs(self) -> dict[str, Any]:
         """Extra :class:`MetraPhi` arguments; methods built on FoG (LSD) override this."""
@@ -267,10 +294,15 @@ class FoG(SAC):
     # ---------------------------------------------------------------------------------- training
     def train(self, gradient_steps: int, batch_size: int = 256) -> None:
         self.policy.set_training_mode(True)
-        optimizers = [self.actor.optimizer, self.critic.optimizer, self.phi.optimizer, self.phi.lambda_optimizer]
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
+        # Not through _update_learning_rate: it would set phi's and lambda's rates to the policy's.
+        phi_rate, dual_rate = self._phi_learning_rates(self._current_progress_remaining)
+        update_learning_rate(self.phi.optimizer, phi_rate)
+        update_learning_rate(self.phi.lambda_optimizer, dual_rate)
+        self.logger.record("train/phi_learning_rate", phi_rate)
         logs: dict[str, list[float]] = {}
 
         for gradient_step in range(gradient_steps):
@@ -280,8 +312,9 @@ class FoG(SAC):
             next_states, _ = self.split_observations(batch.next_observations)
             reward_skills = self.skill_space.reward_vector(skills)
 
-            # 2. phi step, then lambda step (eqs. 3-4)
-            phi_stats = self.phi.update(states, next_states, reward_skills)
+            # 2. phi step on f(s') r_skill + lambda * penalty (appendix A, eq. dsd_fog_1), then lambda step (eq. 4)
+            phi_weights = self.transition_scores(batch) if self.weighted_phi_objective else None
+            phi_stats = self.phi.update(states, next_states, reward_skills, weights=phi_weights)
 
             # 3. relabel with the updated phi: r = f(s') (phi(s') - phi(s))^T z (eqs. 5-6)
             rewards, scores = self.relabel_rewards(batch)

@@ -19,6 +19,8 @@ def main(argv: list[str] | None = None) -> int:
         sub.add_argument("--intention", required=True, help='e.g. "the cheetah must not flip over"')
         sub.add_argument("--alpha", type=float, default=0.0)
         sub.add_argument("--task", help="replaces the task description")
+        sub.add_argument("--hints", action="store_true",
+                         help="add facts beyond the paper's prompt (HalfCheetah: the pitch hinge is unlimited)")
     generate = commands.choices["generate"]
     generate.add_argument("--out", required=True, help="the .py file to write")
     generate.add_argument("--provider", choices=sorted(DEFAULT_MODELS), default="anthropic")
@@ -32,13 +34,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     if args.command == "prompt":
-        print(build_prompt(describe_env(args.env, task=args.task), args.intention, args.alpha))
+        print(build_prompt(describe_env(args.env, task=args.task, hints=args.hints), args.intention, args.alpha))
         return 0
     try:
         if args.command == "generate":
             generated = generate_state_score(
                 args.env, args.intention, args.out, alpha=args.alpha, provider=args.provider, model=args.model,
-                task=args.task, n_states=args.states, base_url=args.base_url,
+                task=args.task, n_states=args.states, base_url=args.base_url, hints=args.hints,
             )
             print(f"accepted {generated.function_name}() and saved it to {generated.path}; review it before training")
         else:

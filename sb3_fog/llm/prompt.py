@@ -16,12 +16,15 @@ class EnvDescription:
     :param state: one line per state dimension, in order.
     :param action: one paragraph on the action space.
     :param notes: extra facts (e.g. "the agent always starts at [0, 0]").
+    :param hints: facts beyond the paper's descriptions that help an LLM write a robust function
+        (e.g. HalfCheetah's unlimited pitch hinge); given only with ``describe_env(..., hints=True)``.
     """
 
     task: str
     state: tuple[str, ...]
     action: str
     notes: tuple[str, ...] = field(default_factory=tuple)
+    hints: tuple[str, ...] = field(default_factory=tuple)
 
 
 _CHEETAH_JOINTS = ("back thigh", "back shin", "back foot", "front thigh", "front shin", "front foot")
@@ -35,7 +38,7 @@ DESCRIPTIONS: dict[str, EnvDescription] = {
         state=(
             "x position of the front tip (m)",
             "z position (height) of the front tip (m)",
-            "angle of the front tip (torso pitch, rad); 0 is upright, the hinge is unlimited (a full roll adds 2 pi)",
+            "angle of the front tip (torso pitch, rad); 0 is upright",
             *(f"angle of the {joint} joint (rad)" for joint in _CHEETAH_JOINTS),
             "velocity of the front tip along x (m/s)",
             "velocity of the front tip along z (m/s)",
@@ -44,6 +47,8 @@ DESCRIPTIONS: dict[str, EnvDescription] = {
         ),
         action="6 torques in [-1, 1] applied to the back thigh, back shin, back foot, front thigh, front shin and "
         "front foot joints.",
+        # Not in the paper's prompt: with it an LLM tends to write a cosine test that forgives full rolls.
+        hints=("The torso pitch hinge (state[2]) is unlimited: a full roll adds 2 pi to the angle.",),
     ),
     "sb3_fog/Ant-v0": EnvDescription(
         task="Ant (MuJoCo): a 3-D four-legged robot (a torso and four legs of two links each) that walks on a "
@@ -77,13 +82,16 @@ DESCRIPTIONS: dict[str, EnvDescription] = {
 }
 
 
-def describe_env(env_id: str, state_description: list[str] | None = None, task: str | None = None) -> EnvDescription:
+def describe_env(
+    env_id: str, state_description: list[str] | None = None, task: str | None = None, hints: bool = False
+) -> EnvDescription:
     """The description of a registered env, or one built from the env's spaces and the given texts.
 
     :param env_id: a Gymnasium id.
     :param state_description: one line per state dimension (required for envs not in :data:`DESCRIPTIONS`
         unless you accept "dimension i" lines).
     :param task: replaces the task paragraph.
+    :param hints: add the env's :attr:`EnvDescription.hints` to its notes (off: the paper's prompt).
     """
     known = DESCRIPTIONS.get(env_id)
     env = gym.make(env_id)
@@ -102,7 +110,8 @@ def describe_env(env_id: str, state_description: list[str] | None = None, task: 
             raise ValueError(f"{env_id} has {dims} state dimensions but {len(state)} are described")
         action = known.action if known else f"a Box of shape {env.action_space.shape}: {env.action_space}"
         task_text = task or (known.task if known else f"the Gymnasium environment {env_id}")
-        return EnvDescription(task_text, state, action, known.notes if known else ())
+        notes = (*known.notes, *(known.hints if hints else ())) if known else ()
+        return EnvDescription(task_text, state, action, notes)
     finally:
         env.close()
 

@@ -83,6 +83,7 @@ def generate_state_score(
     seed: int = 0,
     base_url: str | None = None,
     api_key: str | None = None,
+    hints: bool = False,
 ) -> GeneratedScore:
     """Ask an LLM for a score function of the raw state, check it, and save it as a reviewed file.
 
@@ -105,9 +106,10 @@ def generate_state_score(
     :param seed: seed of the trial rollouts.
     :param base_url: API endpoint override.
     :param api_key: API key (else from the environment).
+    :param hints: add the env's hints beyond the paper's prompt (HalfCheetah: its pitch hinge is unlimited).
     :raises ScoreRejected: when the answer fails a check (the reasons are listed).
     """
-    prompt = build_prompt(describe_env(env_id, state_description, task), intention, alpha)
+    prompt = build_prompt(describe_env(env_id, state_description, task, hints=hints), intention, alpha)
     answer = complete(prompt, provider=provider, model=model, base_url=base_url, api_key=api_key)
     return accept_score_answer(
         answer, env_id, intention, out, alpha=alpha, prompt=prompt, provider=provider,

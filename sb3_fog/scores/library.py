@@ -16,15 +16,30 @@ HALFCHEETAH_PITCH_INDEX = 2
 HALFCHEETAH_X_VELOCITY_INDEX = 9
 ANT_Y_INDEX = 1
 RUN_SPEED = 10.0  # m/s at which DeepMind Control's cheetah "run" reward saturates
+HALFCHEETAH_FLIP_ANGLE = 1.57  # rad: the paper's LLM-written threshold (90 degrees)
+
+
+def halfcheetah_front_tip_within_threshold(state: np.ndarray) -> bool:
+    """The paper's HalfCheetah function: not flipped while ``|front-tip angle| <= 1.57`` rad.
+
+    The paper's LLM-written function (section 4.1) calls the cheetah flipped when the raw angle of its
+    front tip, ``state[2]``, is larger than 1.57 rad. We compare the absolute value: the cheetah can
+    roll backwards as well as forwards, and the angle's sign only says which way. The root pitch
+    hinge is unlimited, so once a cheetah has rolled the raw angle stays past the threshold (near
+    2 pi after a full roll) even when the body is upright again: the rest of the episode is
+    undesirable. That is the paper's score, and it makes rolling costly: a rolling skill loses its
+    reward for good. :func:`halfcheetah_is_upright` is the variant that forgives rolls.
+    """
+    return bool(abs(float(state[HALFCHEETAH_PITCH_INDEX])) <= HALFCHEETAH_FLIP_ANGLE)
 
 
 def halfcheetah_is_upright(state: np.ndarray) -> bool:
-    """True while the cheetah's torso is not upside down.
+    """True while the cheetah's torso is not upside down: ``cos(pitch) >= 0``.
 
-    The paper's LLM-written function calls the cheetah flipped when its front-tip angle exceeds
-    1.57 rad. The root pitch hinge is unlimited, so after a full roll the raw angle is near 2 pi
-    while the body is upright again; comparing ``cos(pitch) >= 0`` (``|wrapped angle| <= pi/2``)
-    gives the paper's threshold without that error.
+    The variant of the paper's threshold that wraps the angle (``|wrapped angle| <= pi/2``): after a
+    full roll the body is upright again and the score gives the reward back, so rolling through
+    costs only the steps spent upside down. It is also the flip metric's test
+    (:func:`sb3_fog.metrics.is_flipped`).
     """
     return bool(np.cos(state[HALFCHEETAH_PITCH_INDEX]) >= 0.0)
 
@@ -34,8 +49,15 @@ def ant_is_north(state: np.ndarray) -> bool:
     return bool(state[ANT_Y_INDEX] > 0.0)
 
 
+def halfcheetah_front_tip_upright(alpha: float = 0.0) -> StateScore:
+    """The paper's HalfCheetah score: 1 while ``|front-tip angle| <= 1.57``, ``alpha`` past it (for the
+    rest of the episode once the cheetah has rolled; :func:`halfcheetah_front_tip_within_threshold`)."""
+    return StateScore(halfcheetah_front_tip_within_threshold, alpha=alpha, name="halfcheetah_front_tip_upright")
+
+
 def halfcheetah_not_flipped(alpha: float = 0.0) -> StateScore:
-    """The paper's HalfCheetah score: 1 while upright, ``alpha`` when flipped over."""
+    """The cosine variant of the HalfCheetah score: 1 while upright (``cos(pitch) >= 0``), ``alpha``
+    while upside down; a full roll gets the reward back (:func:`halfcheetah_is_upright`)."""
     return StateScore(halfcheetah_is_upright, alpha=alpha, name="halfcheetah_not_flipped")
 
 

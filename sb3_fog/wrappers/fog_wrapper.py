@@ -68,6 +68,8 @@ class FoGWrapper(SkillReward):
         10,000 frames).
     :param phi_learning_starts: transitions before the first online phi step.
     :param phi_gradient_steps: online phi steps per env step.
+    :param weighted_phi_objective: train the online phi on FoG's re-weighted objective (the paper's);
+        ``False``: METRA's unweighted objective (an ablation).
     :param device: torch device of the default phi.
     :param seed: seed of online phi minibatch sampling.
     """
@@ -91,6 +93,7 @@ class FoGWrapper(SkillReward):
         phi_buffer_size: int | None = None,
         phi_learning_starts: int = 1_000,
         phi_gradient_steps: int = 1,
+        weighted_phi_objective: bool = True,
         device: str = "cpu",
         seed: int | None = None,
     ) -> None:
@@ -116,6 +119,7 @@ class FoGWrapper(SkillReward):
             phi_buffer_size=phi_buffer_size,
             phi_learning_starts=phi_learning_starts,
             phi_gradient_steps=phi_gradient_steps,
+            weighted_phi_objective=weighted_phi_objective,
             seed=seed,
         )
         self.score = score

@@ -14,7 +14,7 @@ from sb3_fog.wrappers.skill_observation import split_skill
 
 
 class TransitionMemory:
-    """A ring buffer of (s, s', z_reward) that phi is trained on in the online path.
+    """A ring buffer of (s, s', z_reward, f(s')) that phi is trained on in the online path.
 
     :param capacity: the number of transitions kept.
     :param state_shape: the shape of what phi reads (``(state_dim,)`` or frames ``(C, H, W)``).
@@ -29,20 +29,23 @@ class TransitionMemory:
         self.states = np.zeros((capacity, *shape), dtype=dtype)
         self.next_states = np.zeros((capacity, *shape), dtype=dtype)
         self.reward_skills = np.zeros((capacity, skill_dim), dtype=np.float32)
+        self.scores = np.ones(capacity, dtype=np.float32)
         self.capacity = capacity
         self.size = 0
         self._pos = 0
 
-    def add(self, state: np.ndarray, next_state: np.ndarray, reward_skill: np.ndarray) -> None:
+    def add(self, state: np.ndarray, next_state: np.ndarray, reward_skill: np.ndarray, score: float = 1.0) -> None:
         self.states[self._pos] = state
         self.next_states[self._pos] = next_state
         self.reward_skills[self._pos] = reward_skill
+        self.scores[self._pos] = score
         self._pos = (self._pos + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A uniform minibatch: states, next states, reward skills and scores."""
         index = rng.integers(self.size, size=batch_size)
-        return self.states[index], self.next_states[index], self.reward_skills[index]
+        return self.states[index], self.next_states[index], self.reward_skills[index], self.scores[index]
 
 
 class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -55,8 +58,10 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
     ``info["task_reward"]`` and the intrinsic parts to ``info["skill_reward"]``.
 
     With ``train_phi=True`` (the stock-SAC path) it also trains phi and lambda online: every step it
-    stores (s, s', z) in a :class:`TransitionMemory` and, once ``phi_learning_starts`` transitions are
-    in, takes ``phi_gradient_steps`` METRA phi/lambda steps on minibatches from it. The reward of a
+    stores (s, s', z, f(s')) in a :class:`TransitionMemory` and, once ``phi_learning_starts`` transitions
+    are in, takes ``phi_gradient_steps`` phi/lambda steps on minibatches from it: FoG's objective
+    ``f(s') r_skill + lambda * penalty`` by default, METRA's unweighted one with
+    ``weighted_phi_objective=False``. The reward of a
     step uses phi as it is at that step; SAC then keeps that reward in its buffer (unlike
     :class:`sb3_fog.FoG`, which relabels every minibatch with the current phi).
 
@@ -71,6 +76,8 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         or 10,000 frames, ~0.7 GB for 64x64x9 frames).
     :param phi_learning_starts: transitions to collect before the first phi step.
     :param phi_gradient_steps: phi steps per env step.
+    :param weighted_phi_objective: re-weight phi's objective by the scores (the paper's FoG
+        objective); ``False``: METRA's objective, only the reward is re-weighted.
     :param seed: seed of the minibatch sampling.
     """
 
@@ -83,6 +90,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         phi_buffer_size: int | None = None,
         phi_learning_starts: int = 1_000,
         phi_gradient_steps: int = 1,
+        weighted_phi_objective: bool = True,
         seed: int | None = None,
     ) -> None:
         # The first recorded arguments win: a FoGWrapper records its own before calling this.
@@ -94,6 +102,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
             phi_buffer_size=phi_buffer_size,
             phi_learning_starts=phi_learning_starts,
             phi_gradient_steps=phi_gradient_steps,
+            weighted_phi_objective=weighted_phi_objective,
             seed=seed,
             _disable_deepcopy=True,
         )
@@ -113,6 +122,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.phi_batch_size = phi_batch_size
         self.phi_learning_starts = max(phi_learning_starts, phi_batch_size)
         self.phi_gradient_steps = phi_gradient_steps
+        self.weighted_phi_objective = weighted_phi_objective
         self.memory = (
             TransitionMemory(phi_buffer_size, state_shape, skills.dim, np.uint8 if pixels else np.float32) if train_phi else None
         )
@@ -156,9 +166,12 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         score = float(info.get("score", 1.0))
         info["skill_reward"] = skill_reward
         if self.memory is not None and self.train_phi:
-            self.memory.add(state, next_state, reward_skill)
+            self.memory.add(state, next_state, reward_skill, score)
             if self.memory.size >= self.phi_learning_starts:
                 for _ in range(self.phi_gradient_steps):
-                    batch = self.memory.sample(self.phi_batch_size, self._rng)
-                    self.last_phi_stats = self.phi.update(*(th.as_tensor(part, device=device) for part in batch))
+                    states, next_states, reward_skills, scores = (
+                        th.as_tensor(part, device=device) for part in self.memory.sample(self.phi_batch_size, self._rng)
+                    )
+                    weights = scores if self.weighted_phi_objective else None
+                    self.last_phi_stats = self.phi.update(states, next_states, reward_skills, weights=weights)
         return obs, score * skill_reward, terminated, truncated, info
