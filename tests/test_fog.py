@@ -161,3 +161,72 @@ def test_bad_score_stops_training_with_the_state():
                      score=StateScore(lambda s: 1.5 if s[0] > 2 else 1.0, name="too_big"))
     with pytest.raises(ScoreError, match="'too_big' returned 1.5 for state"):
         tiny_fog(env).learn(2_000)
+
+
+def test_phi_objective_is_reweighted_by_default_and_metra_is_unchanged():
+    # FoG: phi is trained on f(s') r_skill + lambda * penalty (weighted_phi_objective, the default);
+    # False keeps METRA's objective for phi. North env: half the states score 0, so the two differ.
+    def phi_after(algorithm=FoG, **kwargs):
+        model = tiny_fog(north_env(), algorithm=algorithm, **kwargs)
+        model.learn(400)
+        return [p.detach().clone() for p in model.phi.parameters()]
+
+    assert FoG("MlpPolicy", north_env(), device="cpu", phi_net_arch=(8,), policy_kwargs={"net_arch": [8]}).weighted_phi_objective
+    weighted, unweighted = phi_after(), phi_after(weighted_phi_objective=False)
+    assert any(not th.equal(a, b) for a, b in zip(weighted, unweighted))
+    # the same seed reproduces the run: the difference is the objective, not chance
+    assert all(th.equal(a, b) for a, b in zip(weighted, phi_after()))
+    # METRA's scores are 1: weighting by them changes nothing
+    metra = phi_after(METRA)
+    assert all(th.equal(a, b) for a, b in zip(metra, phi_after(METRA, weighted_phi_objective=False)))
+
+
+def test_phi_step_gets_the_transitions_scores_as_weights(monkeypatch):
+    model = tiny_fog(north_env())
+    model.learn(150)
+    seen = []
+    update = model.phi.update
+
+    def spy(states, next_states, reward_skills, weights=None):
+        seen.append(weights)
+        return update(states, next_states, reward_skills, weights=weights)
+
+    monkeypatch.setattr(model.phi, "update", spy)
+    model.train(gradient_steps=1, batch_size=64)
+    assert seen[0] is not None and set(seen[0].unique().tolist()) <= {0.0, 1.0} and (seen[0] == 0).any()
+    model.weighted_phi_objective = False
+    model.train(gradient_steps=1, batch_size=64)
+    assert seen[1] is None
+
+
+def test_phi_and_lambda_keep_their_own_learning_rates():
+    # SB3's _update_learning_rate would reset every optimiser it is given to learning_rate
+    model = tiny_fog(north_env(), phi_learning_rate=3e-4, dual_learning_rate=5e-3)
+    model.learn(300)
+    assert model.phi.optimizer.param_groups[0]["lr"] == pytest.approx(3e-4)
+    assert model.phi.lambda_optimizer.param_groups[0]["lr"] == pytest.approx(5e-3)
+    assert model.actor.optimizer.param_groups[0]["lr"] == pytest.approx(1e-4)
+    # dual follows phi's rate when only phi's is given; both follow a schedule when neither is
+    model = tiny_fog(north_env(), phi_learning_rate=3e-4)
+    model.learn(300)
+    assert model.phi.lambda_optimizer.param_groups[0]["lr"] == pytest.approx(3e-4)
+    model = tiny_fog(north_env(), learning_rate=lambda progress: 1e-3 * progress)
+    model.learn(300)
+    rate = model.actor.optimizer.param_groups[0]["lr"]
+    assert rate < 1e-3 and model.phi.optimizer.param_groups[0]["lr"] == pytest.approx(rate)
+    assert model.phi.lambda_optimizer.param_groups[0]["lr"] == pytest.approx(rate)
+
+
+@pytest.mark.parametrize("sample_policy", [True, False])
+def test_warmup_samples_the_initial_policy_like_metra(monkeypatch, sample_policy):
+    # METRA collects its first transitions with its initial policy; SB3 takes uniform random actions.
+    model = tiny_fog(north_env(), learning_starts=10_000, sample_policy_at_warmup=sample_policy)
+    assert FoG("MlpPolicy", north_env(), device="cpu", phi_net_arch=(8,), policy_kwargs={"net_arch": [8]}).sample_policy_at_warmup
+    marker = np.array([0.123, -0.456], dtype=np.float32)
+    monkeypatch.setattr(model, "predict", lambda obs, state=None, episode_start=None, deterministic=False: (np.tile(marker, (len(obs), 1)), None))
+    model.learn(100)
+    actions = model.replay_buffer.actions[:100, 0]
+    if sample_policy:
+        np.testing.assert_allclose(actions, np.tile(marker, (100, 1)), rtol=1e-5)
+    else:
+        assert not np.isclose(actions, marker).all(axis=1).any() and actions.std(axis=0).min() > 0.3

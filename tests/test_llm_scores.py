@@ -197,3 +197,13 @@ def test_a_pasted_answer_is_checked_and_saved(tmp_path):
     assert "provider: manual" in saved.path.read_text() and "state[17]" in saved.prompt
     with pytest.raises(ScoreRejected, match="import of 'os'"):
         accept_score_answer(MALICIOUS, "sb3_fog/HalfCheetah-v0", "do not flip", tmp_path / "bad.py", n_states=50)
+
+
+def test_halfcheetah_prompt_is_the_papers_unless_hints_are_asked_for():
+    # The paper's prompt says nothing about the unlimited pitch hinge; the hint is an option.
+    plain = build_prompt(describe_env("sb3_fog/HalfCheetah-v0"), "the cheetah must not flip over")
+    hinted = build_prompt(describe_env("sb3_fog/HalfCheetah-v0", hints=True), "the cheetah must not flip over")
+    assert "unlimited" not in plain and "state[2]: angle of the front tip" in plain
+    assert "unlimited" in hinted and hinted.startswith(plain.split("Intention:")[0].split("Action space:")[0])
+    # envs without hints give the same prompt either way
+    assert build_prompt(describe_env("sb3_fog/Ant-v0", hints=True), "north") == build_prompt(describe_env("sb3_fog/Ant-v0"), "north")

@@ -1,7 +1,16 @@
 import numpy as np
 import pytest
 
-from sb3_fog.metrics import flip_percentage, region_coverage, region_share, safe_state_coverage, state_coverage
+from sb3_fog.metrics import (
+    flip_percentage,
+    max_abs_pitches,
+    region_coverage,
+    region_share,
+    region_state_share,
+    safe_state_coverage,
+    state_coverage,
+    upside_down_percentage,
+)
 
 
 def test_coverage_counts_distinct_cells_across_trajectories():
@@ -35,3 +44,22 @@ def test_full_roll_counts_once_as_a_flip_and_upright_does_not():
     assert flip_percentage([upright, full_roll, upright, rolled_back_upright]) == 25.0
     with pytest.raises(ValueError):
         flip_percentage([])
+
+
+def test_upside_down_share_counts_states_and_max_pitch_is_unwrapped():
+    upright = np.zeros(5)
+    rolled = np.array([0.0, 1.0, 3.0, 5.0, 2 * np.pi])  # cos < 0 at 3.0 only
+    assert upside_down_percentage([upright, rolled]) == pytest.approx(10.0)
+    assert upside_down_percentage([upright]) == 0.0 and flip_percentage([upright, rolled]) == 50.0
+    assert max_abs_pitches([upright, rolled, -rolled]) == pytest.approx([0.0, 2 * np.pi, 2 * np.pi])
+    with pytest.raises(ValueError):
+        upside_down_percentage([])
+
+
+def test_region_state_share_weighs_time_not_cells():
+    # one trajectory that sits north for 9 steps and dips south once: 1 cell of 2 but 9 states of 10
+    positions = [np.array([[0.5, 0.5]] * 9 + [[0.5, -0.5]])]
+    north = lambda points: points[:, 1] > 0  # noqa: E731
+    assert region_share(positions, north) == 0.5
+    assert region_state_share(positions, north) == pytest.approx(0.9)
+    assert region_state_share([], north) == 0.0

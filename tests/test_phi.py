@@ -86,3 +86,74 @@ def test_lsd_variant_has_no_dual_and_is_spectrally_normalised():
 def test_initial_lambda_must_be_positive():
     with pytest.raises(ValueError, match="initial_lambda"):
         MetraPhi(2, 2, initial_lambda=0.0)
+
+
+def test_weights_reweight_only_the_skill_reward_in_phis_objective():
+    # FoG's phi objective (appendix A, eq. dsd_fog_1): f(s') r_skill + lambda * penalty. A transition with
+    # f = 0 must contribute only its constraint term to phi's gradient.
+    th.manual_seed(0)
+    rng = np.random.default_rng(0)
+    states = th.as_tensor(rng.standard_normal((6, 3)), dtype=th.float32)
+    next_states = states + th.as_tensor(rng.standard_normal((6, 3)), dtype=th.float32)
+    skills = th.nn.functional.normalize(th.as_tensor(rng.standard_normal((6, 2)), dtype=th.float32), dim=1)
+    weights = th.tensor([1.0, 0.0, 0.5, 0.0, 1.0, 0.25])
+
+    def gradient(phi, loss_fn):
+        phi.zero_grad()
+        loss_fn().backward()
+        return th.cat([p.grad.flatten() for p in phi.net.parameters()])
+
+    phi = MetraPhi(3, 2, net_arch=(16,), slack=1e-3)
+    with th.no_grad():  # a phi that violates the constraint on some pairs, so the penalty term has a gradient
+        phi.net[-1].weight.mul_(4.0)
+    weighted = gradient(phi, lambda: phi.losses(states, next_states, skills, weights).phi_loss)
+
+    def by_hand():
+        phi_s, phi_next = phi(states), phi(next_states)
+        delta = phi_next - phi_s
+        penalty = th.clamp(1.0 - delta.pow(2).mean(-1), max=1e-3)
+        return -(weights * (delta * skills).sum(-1) + 30.0 * penalty).mean()
+
+    th.testing.assert_close(weighted, gradient(phi, by_hand), rtol=1e-4, atol=1e-5)  # lambda = exp(log 30)
+    # the f = 0 transitions: their skills (the reward term) do not move phi's gradient, only their constraint does
+    zero = weights == 0
+    other_skills = skills.clone()
+    other_skills[zero] = -skills[zero]
+    th.testing.assert_close(gradient(phi, lambda: phi.losses(states, next_states, other_skills, weights).phi_loss), weighted)
+    other_skills = skills.clone()
+    other_skills[~zero] = -skills[~zero]
+    assert not th.allclose(gradient(phi, lambda: phi.losses(states, next_states, other_skills, weights).phi_loss), weighted)
+    # ... while moving their next states (the constraint term) does
+    far = next_states.clone()
+    far[zero] = far[zero] * 3.0
+    assert not th.allclose(gradient(phi, lambda: phi.losses(states, far, skills, weights).phi_loss), weighted)
+    # and without weights it is METRA's objective, which differs from the weighted one here
+    unweighted = gradient(phi, lambda: phi.losses(states, next_states, skills).phi_loss)
+    assert not th.allclose(unweighted, weighted)
+    # weights of ones are METRA's objective exactly
+    th.testing.assert_close(gradient(phi, lambda: phi.losses(states, next_states, skills, th.ones(6)).phi_loss), unweighted)
+    # the reported skill reward stays unweighted; the objective's reward is weighted
+    losses = phi.losses(states, next_states, skills, weights)
+    th.testing.assert_close(losses.objective_reward, weights * losses.skill_reward)
+
+
+def test_phi_is_xavier_uniform_with_zero_biases_like_metra():
+    phi = MetraPhi(18, 4, net_arch=(1024, 1024))
+    linears = [layer for layer in phi.net if isinstance(layer, th.nn.Linear)]
+    for layer in linears:
+        fan_out, fan_in = layer.weight.shape
+        bound = math.sqrt(6.0 / (fan_in + fan_out))
+        assert float(layer.weight.detach().abs().max()) <= bound
+        assert float(layer.weight.detach().abs().max()) > 0.95 * bound  # uniform up to the bound, not PyTorch's smaller one
+        assert th.count_nonzero(layer.bias) == 0
+    # PyTorch's default (kaiming-uniform, a = sqrt(5)): bound 1 / sqrt(fan_in), biases not zero
+    default = MetraPhi(18, 4, net_arch=(1024, 1024), xavier_init=False)
+    first = default.net[0]
+    assert float(first.weight.detach().abs().max()) <= 1 / math.sqrt(18) + 1e-6 and th.count_nonzero(first.bias) > 0
+
+
+def test_spectral_normalisation_covers_the_pixel_encoder():
+    phi = MetraPhi((9, 64, 64), 2, net_arch=(16,), use_dual=False, spectral_normalization=True)
+    layers = [m for m in phi.net.modules() if isinstance(m, (th.nn.Conv2d, th.nn.Linear))]
+    assert sum(isinstance(m, th.nn.Conv2d) for m in layers) == 4
+    assert all(th.nn.utils.parametrize.is_parametrized(m, "weight") for m in layers)

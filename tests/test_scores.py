@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from sb3_fog.scores import ScoreError, StateScore, ant_north, halfcheetah_not_flipped, point_north
+from sb3_fog.scores import (
+    ScoreError,
+    StateScore,
+    ant_north,
+    halfcheetah_front_tip_upright,
+    halfcheetah_not_flipped,
+    point_north,
+)
 
 
 def test_flags_become_one_or_alpha_and_floats_pass():
@@ -18,6 +25,16 @@ def test_halfcheetah_score_uses_the_cosine_of_the_pitch():
     states = np.zeros((4, 18))
     states[:, 2] = [0.3, 2.0, -2.0, 2 * np.pi - 0.1]  # upright, flipped, flipped, upright after a full roll
     assert score(states).tolist() == [1.0, 0.0, 0.0, 1.0]
+
+
+def test_paper_halfcheetah_score_compares_the_raw_angle_so_a_roll_stays_undesirable():
+    # The paper's LLM-written function: flipped when the front tip's angle is past 1.57 rad (either way).
+    score = halfcheetah_front_tip_upright(alpha=0.0)
+    states = np.zeros((6, 18))
+    states[:, 2] = [0.3, 1.56, 1.58, -1.58, 2.0, 2 * np.pi - 0.1]  # the last is upright again after a full roll
+    assert score(states).tolist() == [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+    assert halfcheetah_not_flipped()(states[-1:]).tolist() == [1.0]  # the cosine variant forgives the roll
+    assert halfcheetah_front_tip_upright(alpha=0.1)(states[2:3]).tolist() == pytest.approx([0.1])
 
 
 def test_ant_and_point_north():

@@ -75,3 +75,34 @@ def test_transition_memory_is_a_ring():
     for i in range(5):
         memory.add(np.array([i]), np.array([i + 1]), np.array([1.0]))
     assert memory.size == 3 and sorted(memory.states[:, 0].tolist()) == [2, 3, 4]
+
+
+def test_online_phi_objective_is_reweighted_by_the_scores():
+    # The stock-SAC path trains phi on FoG's objective too: the memory keeps each transition's score
+    # and phi's step weighs the skill reward by it; weighted_phi_objective=False is METRA's objective.
+    def trained(weighted):
+        th.manual_seed(0)
+        phi = MetraPhi(2, 2, net_arch=(16,))
+        inner = SkillObservation(StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(alpha=0.0)), ContinuousSkills(2))
+        env = SkillReward(inner, phi, phi_batch_size=16, phi_learning_starts=16, weighted_phi_objective=weighted, seed=0)
+        env.get_wrapper_attr("set_skill")(np.array([0.0, -1.0]))  # walk south: most scores are 0
+        env.reset(seed=0)
+        for _ in range(40):
+            env.step(np.array([0.1, -1.0], dtype=np.float32))
+        return env, [p.detach().clone() for p in phi.net.parameters()]
+
+    env, weighted = trained(True)
+    assert env.memory.scores[: env.memory.size].tolist().count(0.0) >= 35
+    _, unweighted = trained(False)
+    assert any(not th.equal(a, b) for a, b in zip(weighted, unweighted))
+    _, again = trained(True)
+    assert all(th.equal(a, b) for a, b in zip(weighted, again))
+
+
+def test_transition_memory_samples_scores_with_the_transitions():
+    memory = TransitionMemory(4, 1, 1)
+    for i in range(4):
+        memory.add(np.array([i]), np.array([i + 1]), np.array([1.0]), score=i / 4)
+    states, next_states, _, scores = memory.sample(16, np.random.default_rng(0))
+    np.testing.assert_allclose(scores, states[:, 0] / 4)
+    assert TransitionMemory(2, 1, 1).scores.tolist() == [1.0, 1.0]  # a transition without a score counts fully

@@ -7,7 +7,9 @@
 # (~3 hours); the "default" FoG row of the report is b = 0.
 #   sb3-fog sweep configs/sweeps/halfcheetah_ablation_noise.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip
 # The runs in benchmarks/RESULTS.md stepped each epoch's 8 trajectories in 8 envs (the same schedule,
-# ~22 min per run here): add --set env.n_envs=8 --set 'algo_kwargs.train_freq=[200, step]'.
+# ~22 min per run here), as the base's cpu profile now does. Since 2026-12-16 the base is FoG as the
+# paper has it (paper score, N = 2, re-weighted phi objective, policy warm-up): the committed results
+# ran the earlier base (cosine score, N = 1, phi unweighted; their config.yaml files say so).
 name: halfcheetah_ablation_noise
 base: ../halfcheetah_noflip.yaml
 profile: cpu

@@ -5,11 +5,14 @@
 # network first: docs/experiments.md, "DoDont on HalfCheetah". 3 seeds at the cpu profile with
 # `--set epochs=1000`; FoG and METRA share their folders' names with sweeps/halfcheetah_noflip.yaml,
 # so pointing both at one --out reuses finished runs (copy benchmarks/results/halfcheetah_noflip/
-# default-* into it to reuse the committed ones). The 9 other runs step the 8 trajectories of an
-# epoch in 8 envs (the same schedule: 200 steps of each, then 50 gradient steps), which measured
-# 22-32 min per run for METRA+ and LSD, 17 for FR-SAC, two at a time on our 2 cores (1 env: 32-42 min):
-#   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --set epochs=1000 --set env.n_envs=8 \
-#       --set 'algo_kwargs.train_freq=[200, step]' --workers 2 --out runs/halfcheetah_noflip
+# default-* into it to reuse the committed ones). The base's cpu profile steps the 8 trajectories of
+# an epoch in 8 envs (the same schedule: 200 steps of each, then 50 gradient steps), which measured
+# 22-32 min per run for METRA+ and LSD, 17 for FR-SAC, two at a time on our 2 cores (1 env: 32-42 min).
+# Since 2026-12-16 the base is FoG as the paper has it (paper score, N = 2, phi on the re-weighted
+# objective, policy warm-up); the baselines' committed results (benchmarks/RESULTS.md) ran before that
+# (their config.yaml files say with what). METRA+'s hand-written reward and FR-SAC's reward score
+# every state (score_every 1), as they did.
+#   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_baselines
 base: ../halfcheetah_noflip.yaml
 profile: cpu
@@ -17,16 +20,17 @@ seeds: [0, 1, 2]
 methods:
   fog: {}
   metra: {}
-  metra_plus: {score: {name: halfcheetah_run_minus_flip}}
+  metra_plus: {score: {name: halfcheetah_run_minus_flip}, env.score_every: 1}
   lsd: {}
   fr_sac:  # SAC's own arguments only (no phi, no dual), METRA's schedule; SAC on raw states
     env.state_normalization: null
+    env.score_every: 1
     algo_kwargs:
       learning_rate: 1.0e-4
       batch_size: 256
       buffer_size: 1000000
       learning_starts: 10000
-      train_freq: [8, episode]
+      train_freq: [200, step]
       gradient_steps: 50
       gamma: 0.99
       tau: 0.005

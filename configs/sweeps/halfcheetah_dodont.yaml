@@ -43,6 +43,7 @@ overrides:
   env.score_key: frames
   env.n_envs: 8
   env.vec_scoring: true
+  env.score_every: 1  # DoDont's network weighs every transition (the base's N = 2 is FoG's)
   algo_kwargs.train_freq: [200, step]
 methods:
   dodont: {score: {name: dodont_instruction, kwargs: {path: runs/dodont/instruction.pt}}}

@@ -1,6 +1,11 @@
 """Collect the ``metrics.json`` of finished runs into a markdown table (mean +- std over seeds) and a bar figure,
 and their periodic evaluations (``eval/evaluations.jsonl``) into learning curves.
 
+Because one evaluation of a run can swing its flip share by tens of points, the report also gives, for
+the headline metrics, a summary that one evaluation cannot swing: each run's final evaluation and the
+mean of its last three periodic evaluations, and over seeds their mean ± std and a 95% bootstrap
+confidence interval of the mean (``scipy.stats.bootstrap``); the same numbers go to ``summary.json``.
+
 Runs are grouped by experiment, env, method and setting, and by the rest of their config: two runs
 are pooled only when they differ in nothing but the seed (and how they were watched: progress bar,
 checkpoints, evaluation frequency). The ``config`` column is a short hash of that rest, so groups
@@ -18,18 +23,27 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from scipy import stats
 
 from sb3_fog.experiments.runner import EVALUATIONS_FILE
 
-#: Metrics in the table and the figure, with their column titles; ``region_share`` is shown in %.
+#: Metrics in the table and the figure, with their column titles; the shares are shown in %.
 MAIN_METRICS: dict[str, str] = {
     "state_coverage": "state coverage",
     "flip_percentage": "flips (%)",
+    "upside_down_percentage": "upside down (%)",
     "region_share": "region share (%)",
+    "region_state_share": "region state share (%)",
     "safe_state_coverage": "safe state coverage",
     "task_coverage": "task coverage",
     "mean_score": "mean score",
 }
+#: Metrics stored as shares in [0, 1] and shown in %.
+PERCENT_SHARES = ("region_share", "region_state_share")
+#: Metrics summarised robustly (final and last-three means, bootstrap interval) when runs have them.
+HEADLINE_METRICS = ("flip_percentage", "upside_down_percentage", "region_state_share", "region_share", "state_coverage")
+#: How many of the last periodic evaluations of a run the robust summary averages.
+LAST_EVALUATIONS = 3
 
 #: Config keys that do not change what a run learns: runs that differ only here are pooled.
 _WATCH_KEYS = ("seed", "description", "progress_bar", "verbose", "torch_threads", "checkpoint_every", "keep_checkpoints")
@@ -57,9 +71,13 @@ class RunGroup:
         return f"{self.method}" if self.setting == "default" else f"{self.method}/{self.setting}"
 
     def values(self, metric: str) -> np.ndarray:
-        """The metric of each run that has it (``region_share`` in %)."""
-        scale = 100.0 if metric == "region_share" else 1.0
+        """The metric of each run that has it (the shares in %)."""
+        scale = _scale(metric)
         return np.array([report["metrics"][metric] * scale for report in self.reports if metric in report["metrics"]])
+
+
+def _scale(metric: str) -> float:
+    return 100.0 if metric in PERCENT_SHARES else 1.0
 
 
 def collect_reports(root: str | Path) -> tuple[list[dict[str, Any]], list[Path]]:
@@ -184,14 +202,14 @@ def _evaluation_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
 
 def evaluation_curves(groups: list[RunGroup]) -> Curves:
     """Per main metric, per group: env steps -> the metric of each seed's periodic evaluation at that
-    step (``region_share`` in %); only metrics some group has. Each run's file is read once.
+    step (the shares in %); only metrics some group has. Each run's file is read once.
 
     Only steps that every run of a group evaluated are kept, so each point pools the same seeds.
     """
     rows = [[_evaluation_rows(report) for report in group.reports] for group in groups]
     curves: Curves = {}
     for metric in MAIN_METRICS:
-        scale = 100.0 if metric == "region_share" else 1.0
+        scale = _scale(metric)
         per_group = []
         for group_rows in rows:
             per_run = [{int(row["timesteps"]): float(row[metric]) * scale for row in run if metric in row} for run in group_rows]
@@ -242,6 +260,99 @@ def curves_figure(groups: list[RunGroup], curves: Curves, path: str | Path) -> P
     return Path(path)
 
 
+def last_evaluations_mean(rows: list[dict[str, Any]], metric: str, count: int = LAST_EVALUATIONS) -> float | None:
+    """The mean of ``metric`` over a run's last ``count`` periodic evaluations (by env steps), in the
+    report's units; ``None`` when the run has fewer than ``count`` evaluations with it."""
+    values = [float(row[metric]) for row in sorted(rows, key=lambda row: row["timesteps"]) if metric in row]
+    if len(values) < count:
+        return None
+    return float(np.mean(values[-count:])) * _scale(metric)
+
+
+def bootstrap_interval(
+    values: np.ndarray | list[float], confidence: float = 0.95, n_resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float] | None:
+    """A percentile-bootstrap confidence interval of the mean over seeds (``scipy.stats.bootstrap``).
+
+    ``None`` for fewer than two values. Identical values give a zero-width interval (there is nothing
+    to resample). With 3-5 seeds the interval is rough: it can only be as wide as the seeds' spread.
+
+    Example::
+
+        >>> low, high = bootstrap_interval([1.0, 2.0, 3.0, 4.0])
+        >>> 1.0 <= low < 2.5 < high <= 4.0
+        True
+    """
+    data = np.asarray(values, dtype=np.float64)
+    if len(data) < 2:
+        return None
+    if np.all(data == data[0]):
+        return float(data[0]), float(data[0])
+    result = stats.bootstrap(
+        (data,), np.mean, confidence_level=confidence, n_resamples=n_resamples, method="percentile", rng=np.random.default_rng(seed)
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def robust_summary(groups: list[RunGroup]) -> list[dict[str, Any]]:
+    """Per group and headline metric: each seed's final value and last-three mean, and over seeds
+    their mean, std (ddof = 0) and 95% bootstrap interval of the mean."""
+    summary = []
+    for group in groups:
+        rows = {int(report["seed"]): _evaluation_rows(report) for report in group.reports}
+        finals = {int(report["seed"]): report["metrics"] for report in group.reports}
+        for metric in HEADLINE_METRICS:
+            final = {seed: float(metrics[metric]) * _scale(metric) for seed, metrics in finals.items() if metric in metrics}
+            if not final:
+                continue
+            last = {seed: last_evaluations_mean(rows[seed], metric) for seed in final}
+            entry: dict[str, Any] = {
+                "experiment": group.experiment,
+                "env": group.env,
+                "method": group.method,
+                "setting": group.setting,
+                "config": group.fingerprint,
+                "metric": metric,
+                "seeds": sorted(final),
+                "final": {str(seed): final[seed] for seed in sorted(final)},
+                "last_three": {str(seed): last[seed] for seed in sorted(last)},
+            }
+            for name, per_seed in (("final", final), ("last_three", last)):
+                values = np.array([value for value in per_seed.values() if value is not None])
+                complete = len(values) == len(per_seed)
+                entry[f"{name}_mean"] = float(values.mean()) if complete else None
+                entry[f"{name}_std"] = float(values.std()) if complete else None
+                entry[f"{name}_ci95"] = bootstrap_interval(values) if complete else None
+            summary.append(entry)
+    return summary
+
+
+def robust_table(summary: list[dict[str, Any]]) -> str:
+    """The robust summary as markdown: one row per group and headline metric."""
+    if not summary:
+        return ""
+
+    def cell(entry: dict[str, Any], name: str) -> str:
+        if entry[f"{name}_mean"] is None:
+            return "(a run has < 3 evaluations)" if name == "last_three" else ""
+        text = f"{entry[f'{name}_mean']:.3g} ± {entry[f'{name}_std']:.2g}"
+        interval = entry[f"{name}_ci95"]
+        return text + (f" [{interval[0]:.3g}, {interval[1]:.3g}]" if interval is not None else "")
+
+    lines = [
+        "| experiment | method | setting | config | metric | seeds | final: mean ± std [95% CI] "
+        "| last-3 mean: mean ± std [95% CI] | last-3 mean per seed |",
+        "|---|---|---|---|---|---|---:|---:|---|",
+    ]
+    for entry in summary:
+        per_seed = ", ".join(f"{value:.3g}" if value is not None else "-" for value in entry["last_three"].values())
+        lines.append(
+            f"| {entry['experiment']} | {entry['method']} | {entry['setting']} | {entry['config']} | {MAIN_METRICS[entry['metric']]} "
+            f"| {', '.join(map(str, entry['seeds']))} | {cell(entry, 'final')} | {cell(entry, 'last_three')} | {per_seed} |"
+        )
+    return "\n".join(lines)
+
+
 def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, Path, Path | None]:
     """Collect the runs under ``root`` and write the markdown report and its figure.
 
@@ -268,6 +379,19 @@ def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, 
     ]
     if figure_path is not None:
         text += ["", f"![main metrics]({figure_path.name})"]
+    summary = robust_summary(groups)
+    if summary:
+        text += [
+            "",
+            "## Headline metrics, robust to one evaluation",
+            "",
+            f"Per run: the final evaluation and the mean of its last {LAST_EVALUATIONS} periodic evaluations. Over seeds: "
+            "mean ± std (ddof = 0) and a 95% percentile-bootstrap interval of the mean (scipy.stats.bootstrap, "
+            "10,000 resamples; rough with few seeds). Also in `summary.json`.",
+            "",
+            robust_table(summary),
+        ]
+        (markdown_path.parent / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     curves = evaluation_curves(groups)
     if curves:
         curves_path = curves_figure(groups, curves, markdown_path.with_name(markdown_path.stem + "_curves.png"))

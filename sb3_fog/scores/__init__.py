@@ -4,7 +4,13 @@ from sb3_fog.scores.base import Score, ScoreError, checked_scores
 from sb3_fog.scores.clip import CLIPScore, CLIPWeightsError, load_clip
 from sb3_fog.scores.floor_colour import FloorColourScore, pixel_cheetah_left_floor, pixel_cheetah_right_floor
 from sb3_fog.scores.image_text import ImageTextScore, Intention, scores_from_similarities
-from sb3_fog.scores.library import ant_north, halfcheetah_front_tip_upright, halfcheetah_not_flipped, halfcheetah_run_minus_flip, point_north
+from sb3_fog.scores.library import (
+    ant_north,
+    halfcheetah_front_tip_upright,
+    halfcheetah_not_flipped,
+    halfcheetah_run_minus_flip,
+    point_north,
+)
 from sb3_fog.scores.noisy import NoisyScore
 from sb3_fog.scores.state import StateScore
 

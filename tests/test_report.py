@@ -1,0 +1,72 @@
+"""The report's headline summary: final and last-three-evaluation means, bootstrap intervals over seeds."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_fog.experiments.report import bootstrap_interval, last_evaluations_mean, write_report
+
+CONFIG = {"name": "hc", "env": {"id": "sb3_fog/HalfCheetah-v0"}, "method": "fog", "setting": "default"}
+
+
+def write_run(folder: Path, seed: int, final_flips: float, periodic_flips: list[float], north: float | None = None) -> None:
+    """The result files of a finished run, by hand: metrics.json and eval/evaluations.jsonl."""
+    (folder / "eval").mkdir(parents=True)
+    metrics = {"flip_percentage": final_flips, "state_coverage": 40.0}
+    if north is not None:
+        metrics["region_state_share"] = north
+    (folder / "metrics.json").write_text(json.dumps({"metrics": metrics, "config": CONFIG, "seed": seed, "total_timesteps": 1}))
+    rows = [{"timesteps": 1000 * (i + 1), "flip_percentage": value, "state_coverage": 40.0} for i, value in enumerate(periodic_flips)]
+    # written out of order: the summary sorts by env steps
+    (folder / "eval" / "evaluations.jsonl").write_text("".join(json.dumps(row) + "\n" for row in reversed(rows)))
+
+
+def test_last_three_mean_ignores_earlier_evaluations_and_needs_three():
+    rows = [{"timesteps": t, "flip_percentage": v} for t, v in [(4, 0.0), (1, 90.0), (3, 6.0), (2, 3.0)]]
+    assert last_evaluations_mean(rows, "flip_percentage") == pytest.approx(3.0)  # steps 2, 3, 4
+    assert last_evaluations_mean(rows[:2], "flip_percentage") is None
+    assert last_evaluations_mean(rows, "region_share") is None
+    # shares are reported in %
+    assert last_evaluations_mean([{"timesteps": i, "region_share": 0.5} for i in range(3)], "region_share") == 50.0
+
+
+def test_bootstrap_interval_brackets_the_mean_and_narrows_with_more_seeds():
+    rng = np.random.default_rng(0)
+    few, many = rng.normal(10, 3, 4), rng.normal(10, 3, 64)
+    low, high = bootstrap_interval(few)
+    assert low < few.mean() < high and few.min() <= low and high <= few.max()
+    low_many, high_many = bootstrap_interval(many)
+    assert high_many - low_many < high - low
+    assert bootstrap_interval([2.0]) is None and bootstrap_interval([]) is None
+    assert bootstrap_interval([5.0, 5.0, 5.0]) == (5.0, 5.0)
+    assert bootstrap_interval(few) == bootstrap_interval(few)  # seeded: the same numbers every time
+
+
+def test_report_gives_final_and_last_three_per_seed_and_over_seeds(tmp_path):
+    # seed 0 ends on a lucky evaluation (0% flips) after 40% and 50%: its last-three mean is 30%
+    write_run(tmp_path / "s0", 0, 0.0, [90.0, 40.0, 50.0, 0.0])
+    write_run(tmp_path / "s1", 1, 10.0, [0.0, 10.0, 10.0, 10.0])
+    write_run(tmp_path / "s2", 2, 20.0, [20.0, 20.0, 20.0, 20.0])
+    markdown, path, _ = write_report(tmp_path, out=tmp_path / "out" / "report.md")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    flips = next(entry for entry in summary if entry["metric"] == "flip_percentage")
+    assert flips["final"] == {"0": 0.0, "1": 10.0, "2": 20.0} and flips["final_mean"] == pytest.approx(10.0)
+    assert flips["last_three"] == {"0": pytest.approx(30.0), "1": pytest.approx(10.0), "2": pytest.approx(20.0)}
+    assert flips["last_three_mean"] == pytest.approx(20.0)
+    assert flips["last_three_std"] == pytest.approx(np.std([30.0, 10.0, 20.0]))
+    low, high = flips["last_three_ci95"]
+    assert 10.0 <= low < 20.0 < high <= 30.0
+    assert "## Headline metrics, robust to one evaluation" in markdown
+    assert "| hc | fog | default |" in markdown and "| 30, 10, 20 |" in markdown
+    assert {entry["metric"] for entry in summary} == {"flip_percentage", "state_coverage"}
+
+
+def test_report_says_when_a_run_has_too_few_evaluations(tmp_path):
+    write_run(tmp_path / "s0", 0, 5.0, [5.0, 5.0, 5.0])
+    write_run(tmp_path / "s1", 1, 7.0, [7.0])
+    markdown, _, _ = write_report(tmp_path)
+    flips = next(e for e in json.loads((tmp_path / "summary.json").read_text()) if e["metric"] == "flip_percentage")
+    assert flips["last_three"]["1"] is None and flips["last_three_mean"] is None and flips["final_mean"] == 6.0
+    assert "(a run has < 3 evaluations)" in markdown
