@@ -42,7 +42,7 @@ def score(state, log=open("/tmp/sb3_fog_pwned_too", "w")):
 ```"""
 RAISES = """```python
 def score(state):
-    raise ValueError("boom")
+    return 1.0 if state[100] > 0 else 0.0
 ```"""
 LOOPS = """```python
 def score(state):
@@ -126,9 +126,9 @@ def test_good_function_is_accepted_saved_and_loaded(provider, tmp_path, provider
     [
         (MALICIOUS, "import of 'os'"),
         (SNEAKY, "attribute '__class__'"),
-        (RAISES, "raised ValueError: boom on state"),
+        (RAISES, "raised IndexError \\(line 2\\) on state"),
         (LOOPS, "did not finish"),
-        (TOO_BIG, "returned 2.0 on state"),
+        (TOO_BIG, "returned a value above 1 .100 of 100 outside .0, 1.. on state"),
     ],
 )
 def test_bad_functions_are_rejected_with_the_reason(provider, tmp_path, answer, reason):
@@ -148,8 +148,8 @@ def test_bad_functions_are_rejected_with_the_reason(provider, tmp_path, answer, 
 def test_sneaky_function_lists_every_problem():
     report = check_source(extract_code(SNEAKY))
     joined = " | ".join(report.reasons)
-    assert "module level" in joined and "name 'open'" in joined and "'__class__'" in joined
-    assert "default arguments must be constants" in joined
+    assert "module-level assignment" in joined and "'__class__'" in joined and "'__mro__'" in joined
+    assert "default arguments must be number, string or tuple literals" in joined
 
 
 def test_static_checks_accept_numpy_math_and_constants():
@@ -183,7 +183,7 @@ def test_command_line(provider, tmp_path, capsys, monkeypatch):
     out = tmp_path / "cli.py"
     args = ["generate", "--env", "sb3_fog/HalfCheetah-v0", "--intention", "do not flip", "--out", str(out),
             "--base-url", base_url, "--states", "50"]
-    assert llm_main(args) == 1 and "returned 2.0" in capsys.readouterr().err
+    assert llm_main(args) == 1 and "returned a value above 1" in capsys.readouterr().err
     assert llm_main(args) == 0 and out.exists()
     assert llm_main(["check", str(out), "--env", "sb3_fog/HalfCheetah-v0", "--states", "50"]) == 0
     monkeypatch.delenv("ANTHROPIC_API_KEY")

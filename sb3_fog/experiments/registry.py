@@ -145,11 +145,14 @@ def make_clip_score(intentions: Any, **kwargs: Any) -> CLIPScore:
     return CLIPScore(clip_intentions(intentions), **kwargs)
 
 
-def make_llm_file_score(path: str, alpha: float | None = None, name: str | None = None) -> Score:
-    """A reviewed LLM-written score file (:func:`sb3_fog.llm.load_score_file`)."""
+def make_llm_file_score(path: str, alpha: float | None = None, name: str | None = None, timeout: float = 10.0) -> Score:
+    """A reviewed LLM-written score file (:func:`sb3_fog.llm.load_score_file`), run in a confined worker.
+
+    ``timeout``: wall-clock seconds one batch may take before training stops with a ScoreError.
+    """
     from sb3_fog.llm import load_score_file  # the llm package is only needed for this score
 
-    return load_score_file(path, alpha=alpha, name=name)
+    return load_score_file(path, alpha=alpha, name=name, timeout=timeout)
 
 
 def make_noisy_score(
@@ -194,6 +197,9 @@ def _check_path(kwargs: dict[str, Any], key: str) -> None:
 def _check_llm_file(kwargs: dict[str, Any], key: str) -> None:
     _check_alpha(kwargs, key)
     _check_path(kwargs, key)
+    timeout = kwargs.get("timeout")
+    if isinstance(timeout, (int, float)) and not timeout > 0:
+        raise ConfigError(f"{key}.timeout", f"must be > 0 seconds, got {timeout}")
 
 
 def _check_noisy(kwargs: dict[str, Any], key: str) -> None:

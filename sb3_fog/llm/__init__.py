@@ -1,9 +1,10 @@
-"""LLM-written state scores (paper section 3.2, "State-based"): prompt, checks, sandbox, files."""
+"""LLM-written state scores (paper section 3.2, "State-based"): prompt, checks, confined worker, files."""
 
 from sb3_fog.llm.checks import CheckReport, check_source, extract_code
 from sb3_fog.llm.client import LLMError, complete
 from sb3_fog.llm.prompt import DESCRIPTIONS, EnvDescription, build_prompt, describe_env, random_rollout_states
 from sb3_fog.llm.sandbox import TrialReport, trial_run
+from sb3_fog.llm.sandboxed_score import SandboxedScore
 from sb3_fog.llm.score_files import (
     GeneratedScore,
     ScoreRejected,
@@ -12,6 +13,7 @@ from sb3_fog.llm.score_files import (
     load_score_file,
     validate_source,
 )
+from sb3_fog.llm.worker import Sandbox, ScoreWorker, WorkerFailure
 
 __all__ = [
     "DESCRIPTIONS",
@@ -19,8 +21,12 @@ __all__ = [
     "EnvDescription",
     "GeneratedScore",
     "LLMError",
+    "Sandbox",
+    "SandboxedScore",
+    "ScoreWorker",
     "ScoreRejected",
     "TrialReport",
+    "WorkerFailure",
     "accept_score_answer",
     "build_prompt",
     "check_source",

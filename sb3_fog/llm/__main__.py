@@ -7,7 +7,7 @@ import sys
 
 from sb3_fog.llm.client import DEFAULT_MODELS, LLMError
 from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
-from sb3_fog.llm.score_files import ScoreRejected, _declared_function, generate_state_score, validate_source
+from sb3_fog.llm.score_files import ScoreRejected, generate_state_score, validate_source
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,9 +44,10 @@ def main(argv: list[str] | None = None) -> int:
             )
             print(f"accepted {generated.function_name}() and saved it to {generated.path}; review it before training")
         else:
-            source = open(args.file).read()
+            with open(args.file) as file:
+                source = file.read()
             states = random_rollout_states(args.env, args.states)
-            name, outputs = validate_source(source, states, _declared_function(source))
+            name, outputs = validate_source(source, states)
             print(f"{args.file}: {name}() passed the checks; outputs on {len(states)} states: {sorted(set(outputs.tolist()))[:6]}")
     except ScoreRejected as rejection:
         print(str(rejection), file=sys.stderr)

@@ -137,6 +137,8 @@ Contract:
 - it takes one state (a numpy array of shape ({len(description.state)},)) and returns a float: 1.0 or {alpha:g};
 - it may use only the modules `math` and `numpy` (as `import numpy as np`); no other imports, no files, no network,
   no printing, no global state;
+- it is plain code that sb3_fog's checks accept: no type annotations, decorators, classes, try / except
+  or names starting with `_`;
 - it is pure, deterministic and fast (well under a millisecond).
 Answer with a single ```python code block that holds the function (and the imports it needs), nothing else."""
 

@@ -4,9 +4,9 @@ The pipeline (:func:`generate_state_score`): build the paper's prompt for an env
 ask the model -> extract the function -> static checks (:mod:`sb3_fog.llm.checks`) -> trial run on
 random-rollout states in a separate limited process (:mod:`sb3_fog.llm.sandbox`) -> save a readable
 ``.py`` file whose header holds the env, the intention, the prompt, the provider, the model and the
-date. Nothing the model wrote runs in this process before the checks pass; a saved file can be
-reviewed, edited, versioned and loaded again (:func:`load_score_file`, which checks it again)
-without calling the model.
+date. Nothing the model wrote ever runs in this process: the trial run and training both call it
+in a confined worker (:mod:`sb3_fog.llm.worker`). A saved file can be reviewed, edited, versioned
+and loaded again (:func:`load_score_file`, which checks it again) without calling the model.
 """
 
 from __future__ import annotations
@@ -18,13 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_fog.llm.checks import CheckReport, check_source, extract_code
+from sb3_fog.llm.checks import FUNCTION_VARIABLE, CheckReport, check_source, extract_code
 from sb3_fog.llm.client import complete
 from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
 from sb3_fog.llm.sandbox import trial_run
-from sb3_fog.scores.state import StateScore
-
-FUNCTION_VARIABLE = "SB3_FOG_SCORE_FUNCTION"
+from sb3_fog.llm.sandboxed_score import SandboxedScore
 
 
 class ScoreRejected(ValueError):
@@ -47,12 +45,20 @@ class GeneratedScore:
     prompt: str
     outputs: np.ndarray
 
-    def load(self, alpha: float | None = None) -> StateScore:
+    def load(self, alpha: float | None = None) -> SandboxedScore:
         return load_score_file(self.path, alpha=alpha)
 
 
-def validate_source(source: str, states: np.ndarray, function_name: str = "score", timeout: float = 10.0) -> tuple[str, np.ndarray]:
-    """Static checks, then the trial run; returns (function name, outputs) or raises :class:`ScoreRejected`."""
+def validate_source(
+    source: str, states: np.ndarray, function_name: str | None = None, timeout: float = 10.0
+) -> tuple[str, np.ndarray]:
+    """Static checks, then the trial run; returns (function name, outputs) or raises :class:`ScoreRejected`.
+
+    :param source: the code.
+    :param states: the trial run's raw states.
+    :param function_name: the function; by default the file's ``SB3_FOG_SCORE_FUNCTION``, else ``score``.
+    :param timeout: wall-clock limit of the trial run, seconds.
+    """
     report: CheckReport = check_source(source, function_name)
     if not report.ok:
         raise ScoreRejected(report.reasons, source)
@@ -158,34 +164,42 @@ def accept_score_answer(
         "checks": f"static checks passed; trial run on {n_states} random-rollout states, outputs seen: {values}",
     }
     text = f"{_header(metadata, prompt)}\n{FUNCTION_VARIABLE} = {function_name!r}\nALPHA = {float(alpha)!r}\n\n{source}"
+    saved = check_source(text)  # the file must load: e.g. the code may not bind ALPHA itself
+    if not saved.ok:
+        raise ScoreRejected(saved.reasons, source)
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return GeneratedScore(path, text, function_name, prompt, outputs)
 
 
-def load_score_file(path: str | Path, alpha: float | None = None, name: str | None = None) -> StateScore:
-    """Load a saved (and reviewed) score file as a :class:`StateScore`, after checking it again.
+def load_score_file(
+    path: str | Path, alpha: float | None = None, name: str | None = None, timeout: float = 10.0,
+    memory_mb: int = 2048,
+) -> SandboxedScore:
+    """Load a saved (and reviewed) score file as a :class:`SandboxedScore`, after checking it again.
+
+    The file is parsed, never run here: the function runs only in the score's confined worker
+    (started at the first call), and the file's ``ALPHA`` and ``SB3_FOG_SCORE_FUNCTION`` are read as
+    literals.
 
     :param path: the ``.py`` file.
     :param alpha: the score of undesirable states when the function returns flags; defaults to the
-        file's ``ALPHA``.
+        file's ``ALPHA`` (0 if it has none).
     :param name: the score's name; defaults to the file's stem.
+    :param timeout: wall-clock limit of one batch in training, seconds: a slower call stops training
+        with a :class:`sb3_fog.scores.ScoreError`.
+    :param memory_mb: the worker's address-space limit.
+    :raises ScoreRejected: when the file fails the static checks.
     """
     path = Path(path)
     source = path.read_text()
-    report = check_source(source, _declared_function(source))
+    report = check_source(source)
     if not report.ok:
         raise ScoreRejected(report.reasons, source)
-    namespace: dict = {"__name__": f"sb3_fog_score_{path.stem}"}
-    exec(compile(source, str(path), "exec"), namespace)  # noqa: S102  (checked above: safe names only)
-    function = namespace[report.function_name]
-    file_alpha = float(namespace.get("ALPHA", 0.0))
-    return StateScore(function, alpha=file_alpha if alpha is None else alpha, name=name or path.stem)
-
-
-def _declared_function(source: str) -> str:
-    for line in source.splitlines():
-        if line.startswith(f"{FUNCTION_VARIABLE} ="):
-            return line.split("=", 1)[1].strip().strip("'\"")
-    return "score"
+    assert report.function_name is not None
+    file_alpha = float(report.constants.get("ALPHA", 0.0))
+    return SandboxedScore(
+        source, report.function_name, alpha=file_alpha if alpha is None else alpha, name=name or path.stem,
+        timeout=timeout, memory_mb=memory_mb, path=str(path),
+    )
