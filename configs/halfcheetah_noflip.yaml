@@ -12,7 +12,8 @@
 #          Our 2-core CPU runs this at ~178 steps/s (benchmarks/RESULTS.md): ~22 hours; use a GPU.
 #   cpu    1,000 epochs = 1.6M env steps (11% of the paper's) at 2 x 256, the 8 trajectories of an
 #          epoch stepped in 8 envs (200 steps each, then 50 gradient steps: METRA's schedule). Measured
-#          times per run, two runs side by side on our 2 cores: benchmarks/RESULTS.md ("Faithful FoG").
+#          2026-12-16 (2-vCPU Xeon, two runs side by side, one torch thread each): 24.5-25.6 min per run
+#          (benchmarks/RESULTS.md, "Faithful FoG").
 #
 #   sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set method=metra]
 name: halfcheetah_noflip
