@@ -10,10 +10,12 @@
 # Profiles (pick one: the base has no budget):
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks.
 #          Our 2-core CPU runs this at ~178 steps/s (benchmarks/RESULTS.md): ~22 hours; use a GPU.
-#   cpu    1,000 epochs = 1.6M env steps (11% of the paper's) at 2 x 256, the 8 trajectories of an
+#   cpu    2,000 epochs = 3.2M env steps (22% of the paper's) at 2 x 256, the 8 trajectories of an
 #          epoch stepped in 8 envs (200 steps each, then 50 gradient steps: METRA's schedule). Measured
-#          2026-12-16 (2-vCPU Xeon, two runs side by side, one torch thread each): 24.5-25.6 min per run
-#          (benchmarks/RESULTS.md, "Faithful FoG").
+#          2026-12-16 (2-vCPU Xeon, two runs side by side, one torch thread each): 24.5-25.6 min per
+#          1,000 epochs. 2,000, not the 1,000 of the runs before: with the paper's objective and score
+#          FoG's skills start to spread only after ~900 epochs here, and at 1,000 epochs a quarter of
+#          them still flip (seed 0: 27% at 1,000, 4% at 1,600; benchmarks/RESULTS.md, "Faithful FoG").
 #
 #   sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set method=metra]
 name: halfcheetah_noflip
@@ -53,7 +55,7 @@ profiles:
     eval.every: 800000
     checkpoint_every: 800000
   cpu:
-    epochs: 1000
+    epochs: 2000
     algo_kwargs.policy_kwargs: {net_arch: [256, 256]}
     algo_kwargs.phi_net_arch: [256, 256]
     env.n_envs: 8

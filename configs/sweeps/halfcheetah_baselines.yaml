@@ -9,8 +9,8 @@
 # an epoch in 8 envs (the same schedule: 200 steps of each, then 50 gradient steps), which measured
 # 22-32 min per run for METRA+ and LSD, 17 for FR-SAC, two at a time on our 2 cores (1 env: 32-42 min).
 # Since 2026-12-16 the base is FoG as the paper has it (paper score, N = 2, phi on the re-weighted
-# objective, policy warm-up); the baselines' committed results (benchmarks/RESULTS.md) ran before that
-# (their config.yaml files say with what). METRA+'s hand-written reward and FR-SAC's reward score
+# objective, policy warm-up, 2,000 epochs); the baselines' committed results (benchmarks/RESULTS.md) ran
+# before that, at 1,000 epochs (--set epochs=1000; their config.yaml files say with what). METRA+'s hand-written reward and FR-SAC's reward score
 # every state (score_every 1), as they did.
 #   sb3-fog sweep configs/sweeps/halfcheetah_baselines.yaml --workers 2 --out runs/halfcheetah_noflip
 name: halfcheetah_baselines
