@@ -43,7 +43,7 @@ algo_kwargs:
   phi_net_arch:
   - 256
   - 256
-epochs: 1000
+epochs: 2000
 total_timesteps: null
 trajectories_per_epoch: 8
 checkpoint_every: 160000
