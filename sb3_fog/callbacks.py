@@ -22,8 +22,15 @@ from sb3_fog.video import VIDEO_SUFFIXES, EnvSource, RenderingUnavailable, recor
 _FIGURE_EXCLUDE = ("stdout", "log", "json", "csv")
 
 
+def _passed_multiple(last: int, now: int, every: int) -> bool:
+    """Whether a multiple of ``every`` lies in ``(last, now]``: the schedule is counted from step 0, so a
+    run resumed at any step evaluates where the uninterrupted run does (with n envs, at the first step
+    at or past each multiple)."""
+    return now // every > last // every
+
+
 class SkillEvaluationCallback(BaseCallback):
-    """Every ``eval_freq`` env steps, roll out ``n_skills`` deterministic evaluation skills and log them.
+    """At every multiple of ``eval_freq`` env steps, roll out ``n_skills`` deterministic evaluation skills and log them.
 
     The skills are :func:`sb3_fog.evaluate_skills`'s (METRA: 48 fresh unit skills drawn with
     ``seed``, or round-robin one-hots), the same at every evaluation, so that the numbers follow
@@ -60,13 +67,14 @@ class SkillEvaluationCallback(BaseCallback):
     :param eval_env: a :class:`sb3_fog.FoGWrapper`-wrapped env with the model's skill space (not
         the training env: evaluation must not cut training episodes). Its online reward is switched
         off: evaluation does not need it.
-    :param eval_freq: env steps between evaluations (counted as ``model.num_timesteps``).
+    :param eval_freq: env steps between evaluations: at the first step at or past each multiple of it,
+        counted as ``model.num_timesteps`` from 0, also when training continues a saved model.
     :param n_skills: evaluation skills per evaluation (METRA: 48).
     :param log_dir: where the figures, videos and ``evaluations.jsonl`` go (created if missing).
     :param layout: where position and pitch lie in the raw state; looked up for registered ids.
     :param region: a vectorised predicate on cell centres (e.g. ``lambda c: c[:, 1] > 0``: the
         north); gives ``region_share`` and ``safe_state_coverage``.
-    :param video_freq: env steps between videos; 0 for none.
+    :param video_freq: env steps between videos (multiples of it, as ``eval_freq``); 0 for none.
     :param video_skills: skills in each video.
     :param video_env: what renders the videos: an env id, :class:`EnvSpec` or factory (see
         :func:`sb3_fog.video.record_skill_video`); by default the eval env's base env with its
@@ -131,15 +139,15 @@ class SkillEvaluationCallback(BaseCallback):
             raise ValueError(f"the eval env's skills {env_skills} differ from the model's {model_skills}")
         # Rollouts ignore rewards: spare the eval env's phi its online updates.
         self.eval_env.get_wrapper_attr("set_intrinsic_reward")(False)
-        # Count from where training starts (learn(..., reset_num_timesteps=False) continues a run).
         # The model's counter: SB3 sets the callback's own num_timesteps only from the first step on.
+        # A run continued with learn(..., reset_num_timesteps=False) keeps the schedule of step 0.
         self._last_eval_step = self._last_video_step = self.model.num_timesteps
 
     def _on_step(self) -> bool:
-        if self.num_timesteps - self._last_eval_step >= self.eval_freq:
+        if _passed_multiple(self._last_eval_step, self.num_timesteps, self.eval_freq):
             self._last_eval_step = self.num_timesteps
             self.evaluate()
-        if self.video_freq > 0 and self.num_timesteps - self._last_video_step >= self.video_freq:
+        if self.video_freq > 0 and _passed_multiple(self._last_video_step, self.num_timesteps, self.video_freq):
             self._last_video_step = self.num_timesteps
             self.record_video()
         return True

@@ -15,7 +15,8 @@ deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to 
 * ``skills.png``: :func:`sb3_fog.plotting.plot_skill_trajectories`;
 * ``skills.mp4`` (or ``.gif``): the first ``--video-skills`` evaluation rollouts side by side
   (:func:`sb3_fog.video.record_skill_video`); skipped, with a message, for envs that cannot render
-  ``rgb_array`` frames (the point env).
+  ``rgb_array`` frames (the point env). ``metrics.json`` is written before it: a GL backend that
+  cannot start (``RenderingBackendError``, one line on stderr, exit status 1) leaves the metrics.
 
 FoG and METRA models carry their skill space; ``--skill-dim`` / ``--discrete`` are needed only for
 SAC models trained on a :class:`sb3_fog.FoGWrapper`. ``--algo`` is read from the file when left out
@@ -39,8 +40,10 @@ import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.cli_errors import reported_errors
 from sb3_fog.dodont import DoDont
 from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs.rendering import make_env
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
@@ -223,7 +226,7 @@ def evaluate_saved_model(
     skill_space = make_skill_space(1) if skill_free else resolve_skill_space(model, skill_dim, discrete)
 
     make_kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
-    base = gym.make(spec, **make_kwargs)
+    base = make_env(spec, **make_kwargs)
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
     env = FoGWrapper(
         base, skills=skill_space, score=SCORES[score]() if score else None, state_normalization=statistics,
@@ -249,13 +252,6 @@ def evaluate_saved_model(
     out.mkdir(parents=True, exist_ok=True)
     files = {"figure": "skills.png"}
     plot_skill_trajectories(evaluation, layout, path=out / files["figure"], title=f"{Path(model_path).stem} on {env_id}")
-
-    if video_skills > 0:
-        video = _write_video(model, env, evaluation, out, video_skills, video_format, seed)
-        if video is not None:
-            files["video"] = video.name
-    env.close()
-
     report = {
         "metrics": evaluation.metrics(),
         "settings": {
@@ -272,8 +268,21 @@ def evaluate_saved_model(
         },
         "files": files,
     }
-    (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    # The metrics first: a video that cannot render (RenderingBackendError) must not cost them.
+    _write_report(out, report)
+    try:
+        if video_skills > 0:
+            video = _write_video(model, env, evaluation, out, video_skills, video_format, seed)
+            if video is not None:
+                files["video"] = video.name
+                _write_report(out, report)
+    finally:
+        env.close()
     return report
+
+
+def _write_report(out: Path, report: dict[str, Any]) -> None:
+    (out / "metrics.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
 
 
 def _write_video(
@@ -325,12 +334,13 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     th.set_num_threads(1)  # one observation at a time: one thread is fastest on small CPUs
     try:
-        report = evaluate_saved_model(
-            args.model, args.env, out_dir=args.out, algo=args.algo, skill_dim=args.skill_dim, discrete=args.discrete,
-            region=args.region, score=args.score, n_skills=args.n_skills, video_skills=args.video_skills,
-            video_format=args.video_format, max_episode_steps=args.max_episode_steps, seed=args.seed,
-            state_normalization=args.state_normalization,
-        )
+        with reported_errors(parser.prog):
+            report = evaluate_saved_model(
+                args.model, args.env, out_dir=args.out, algo=args.algo, skill_dim=args.skill_dim,
+                discrete=args.discrete, region=args.region, score=args.score, n_skills=args.n_skills,
+                video_skills=args.video_skills, video_format=args.video_format,
+                max_episode_steps=args.max_episode_steps, seed=args.seed, state_normalization=args.state_normalization,
+            )
     except (FileNotFoundError, ValueError, KeyError) as error:
         parser.error(str(error))
     for key, value in report["metrics"].items():

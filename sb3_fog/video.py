@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium.envs.registration import EnvSpec, load_env_creator
 from gymnasium.wrappers import TimeLimit
 
-from sb3_fog.envs.rendering import load_triton_before_gl
+from sb3_fog.envs.rendering import backend_failure, configure_gl_backend, load_triton_before_gl, make_env
 from sb3_fog.evaluation import Predictor
 from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
@@ -83,6 +83,11 @@ def _render_modes(spec: EnvSpec) -> list[str]:
     return list(getattr(creator, "metadata", {}).get("render_modes", []))
 
 
+def _prepare_gl() -> None:
+    configure_gl_backend()  # a bogus or missing backend: RenderingBackendError, not an OpenGL traceback
+    load_triton_before_gl()
+
+
 def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = None) -> gym.Env:
     """An env that renders ``rgb_array`` frames.
 
@@ -93,8 +98,8 @@ def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = No
     :raises RenderingUnavailable: when the env has no ``rgb_array`` render mode.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo makes its first GL context
-    load_triton_before_gl()
     if callable(source) and not isinstance(source, EnvSpec):
+        _prepare_gl()
         env = source()
         if env.render_mode != "rgb_array":
             raise RenderingUnavailable(f"the env factory made an env with render_mode={env.render_mode!r}, not 'rgb_array'")
@@ -102,10 +107,12 @@ def make_render_env(source: EnvSource, render_kwargs: dict[str, Any] | None = No
     spec = registered_spec(source) if isinstance(source, str) else source
     modes = _render_modes(spec)
     if "rgb_array" not in modes:
+        # checked before any GL set-up: an env that cannot render says so even where GL is missing
         raise RenderingUnavailable(f"{spec.id} cannot render rgb_array frames (its render modes: {modes})")
+    _prepare_gl()
     kwargs = DEFAULT_RENDER_KWARGS if render_kwargs is None else render_kwargs
     # The env checker would render one extra frame per env: a known env needs no checking here.
-    return gym.make(spec, render_mode="rgb_array", disable_env_checker=True, **kwargs)
+    return make_env(spec, render_mode="rgb_array", disable_env_checker=True, **kwargs)
 
 
 def _speed_up_mujoco(env: gym.Env) -> None:
@@ -125,6 +132,19 @@ def _strip_scene_effects(env: gym.Env) -> None:
 
     for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
         scene.flags[flag] = 0
+
+
+def _first_frame(env: gym.Env) -> np.ndarray:
+    """The first frame, where a MuJoCo env's GL context is made: a GL error becomes RenderingBackendError."""
+    try:
+        return _frame(env)
+    except RenderingUnavailable:
+        raise
+    except Exception as error:  # FatalError, NullFunctionError, AttributeError: whatever the backend raises
+        if getattr(env.unwrapped, "mujoco_renderer", None) is None:
+            raise
+        name = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
+        raise backend_failure(error, f"rendering {name}") from error
 
 
 def _frame(env: gym.Env) -> np.ndarray:
@@ -201,6 +221,7 @@ def record_skill_video(
     :param frame_every: keep every ``frame_every``-th frame (2 halves the file).
     :return: the path written.
     :raises RenderingUnavailable: when the env cannot render ``rgb_array`` frames.
+    :raises RenderingBackendError: when MuJoCo's GL backend (``MUJOCO_GL``) is bogus, missing or cannot start.
     """
     path = Path(path)
     if path.suffix not in VIDEO_SUFFIXES:
@@ -227,7 +248,7 @@ def record_skill_video(
             observations.append(env.reset(seed=seed + index)[0])
         # The first render creates each viewer; its scene flags can only be switched off after that.
         for env in envs:
-            _frame(env)
+            _first_frame(env)
             _strip_scene_effects(env)
         tiles = [_frame(env) for env in envs]
         colors = skill_colors(skills, discrete=isinstance(skill_space, DiscreteSkills))

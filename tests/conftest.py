@@ -6,6 +6,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import torch as th  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 import sb3_fog  # noqa: E402, F401  (registers the env ids)
 from sb3_fog import FoG, FoGWrapper  # noqa: E402
@@ -28,3 +29,20 @@ def tiny_fog(env, algorithm=FoG, **kwargs):
 
 def random_states(n: int, dim: int, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).standard_normal((n, dim)).astype(np.float32)
+
+
+class Killed(Exception):
+    """Raised by :class:`KillAt`: a training process killed there."""
+
+
+class KillAt(BaseCallback):
+    """Simulates a kill at env step ``at`` (raises :class:`Killed`)."""
+
+    def __init__(self, at: int) -> None:
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps == self.at:
+            raise Killed
+        return True

@@ -166,6 +166,25 @@ def test_missing_weights_say_how_to_provide_them(tmp_path):
         load_clip(f"local-dir:{tmp_path / 'nothing-here'}", pretrained=None)
 
 
+def test_weights_help_says_whether_it_read_a_path_a_folder_or_a_tag(tmp_path, monkeypatch):
+    folder_message = str(pytest.raises(CLIPWeightsError, load_clip, f"local-dir:{tmp_path / 'gone'}", pretrained=None).value)
+    assert "is a local folder, which does not exist" in folder_message
+
+    def no_download(*args, **kwargs):
+        raise AssertionError("a bad path or tag reached open_clip, which would try the network")
+
+    monkeypatch.setattr(open_clip, "create_model", no_download)
+    missing = tmp_path / "weights" / "ViT-B-32.pt"
+    message = str(pytest.raises(CLIPWeightsError, load_clip, "ViT-B-32", pretrained=str(missing)).value)
+    assert f"pretrained='{missing}' is read as a checkpoint file path (not a tag to download)" in message
+    assert f"pretrained='{missing}', cache_dir" not in message  # not offered as a tag to download
+    message = str(pytest.raises(CLIPWeightsError, load_clip, "ViT-B-32", pretrained="openaii").value)
+    assert message.startswith("pretrained='openaii' is not a pretrained tag of 'ViT-B-32'; its tags: openai, ")
+    assert "pretrained='openaii', cache_dir" not in message and "pretrained='openai', cache_dir" in message
+    message = str(pytest.raises(CLIPWeightsError, load_clip, "ViT-Q-99", pretrained="openai").value)
+    assert message.startswith("model_name='ViT-Q-99' is not an open_clip model")
+
+
 def test_bad_intentions_and_modes(clip_dir):
     with pytest.raises(ValueError, match="pair"):
         CLIPScore([("only one",)], model=object(), tokenizer=object())  # type: ignore[list-item]

@@ -30,7 +30,8 @@ def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
           "--max-episode-steps", "20", "--score", "halfcheetah_not_flipped", "--region", "east", "--out", str(out)])
     report = json.loads((out / "metrics.json").read_text())
     assert set(report["metrics"]) == {
-        "state_coverage", "flip_percentage", "region_share", "safe_state_coverage", "mean_score", "mean_episode_length"
+        "state_coverage", "flip_percentage", "upside_down_percentage", "mean_max_abs_pitch", "region_share",
+        "region_state_share", "safe_state_coverage", "mean_score", "mean_episode_length",
     }
     assert report["metrics"]["mean_episode_length"] == 20.0
     assert report["settings"]["skill_space"] == "ContinuousSkills(dim=4)" and report["settings"]["algo"] == "FoG"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from stable_baselines3.common.callbacks import BaseCallback
+from conftest import KillAt, Killed
 
 from sb3_fog import FoG
 from sb3_fog.experiments import (
@@ -112,23 +112,6 @@ def test_export_copies_finished_runs_only_and_never_replaces_kept_results_silent
     assert "no finished run under" in capsys.readouterr().err
 
 
-class Killed(Exception):
-    pass
-
-
-class KillAfterFirstCheckpoint(BaseCallback):
-    """Simulates a kill in the middle of the epoch after the first checkpoint."""
-
-    def __init__(self, checkpoints: Path) -> None:
-        super().__init__()
-        self.checkpoints = checkpoints
-
-    def _on_step(self) -> bool:
-        if latest_checkpoint(self.checkpoints) is not None and self.num_timesteps % 400 == 150:
-            raise Killed
-        return True
-
-
 def test_killed_run_resumes_from_its_checkpoint_to_the_uninterrupted_total(tmp_path):
     # 1,000 steps is not a whole number of 400-step epochs: SB3 finishes the epoch it began (1,200)
     budget = ["total_timesteps=1000", "epochs=null"]
@@ -136,7 +119,7 @@ def test_killed_run_resumes_from_its_checkpoint_to_the_uninterrupted_total(tmp_p
     config = load_config(TINY, overrides=[*budget, "eval.every=250"])
     killed = tmp_path / "killed"
     with pytest.raises(Killed):  # evaluated at 250 and 500, checkpointed at 400, killed at 550
-        train(config, killed, callbacks=[KillAfterFirstCheckpoint(killed / "checkpoints")])
+        train(config, killed, callbacks=[KillAt(550)])  # in the middle of the epoch after the first checkpoint
     assert latest_checkpoint(killed / "checkpoints").timesteps == 400 and not (killed / "metrics.json").exists()
     with pytest.raises(RunExistsError, match="--resume"):
         train(config, killed)
@@ -149,9 +132,10 @@ def test_killed_run_resumes_from_its_checkpoint_to_the_uninterrupted_total(tmp_p
     # and the schedule is the same: epochs of collection then 5 gradient steps, none lost or added
     n_updates = [FoG.load(path / "model.zip", device="cpu")._n_updates for path in (tmp_path / "full", killed)]
     assert n_updates == [15, 15]
-    # the killed session's evaluation after the checkpoint is forgotten: one learning curve
+    # the killed session's evaluation after the checkpoint (500) is forgotten, and the resumed one keeps
+    # the schedule of step 0 (multiples of 250, not 400 + 250 k), the last periodic one included: one curve
     lines = (killed / "eval" / "evaluations.jsonl").read_text().splitlines()
-    assert [json.loads(line)["timesteps"] for line in lines] == [250, 650, 900, 1150]
+    assert [json.loads(line)["timesteps"] for line in lines] == [250, 500, 750, 1000]
 
 
 def test_cli_resume_with_the_full_budget_after_a_smaller_one(tmp_path, capsys):
@@ -270,6 +254,23 @@ BAD_OVERRIDES = [
     (["env.state_normalization=preset"], "env.state_normalization"),  # no preset statistics for the point env
     (["setting=a/b"], "setting"),
     (["seed.value=1"], "seed.value"),
+    (["env=null"], "env"),
+    (["eval=null"], "eval"),
+    (["seed=-1"], "seed"),
+    (["eval.seed=-1"], "eval.seed"),
+    (["algo_kwargs.batch_size=-32"], "algo_kwargs.batch_size"),
+    (["algo_kwargs.buffer_size=0"], "algo_kwargs.buffer_size"),
+    (["algo_kwargs.gamma=1.5"], "algo_kwargs.gamma"),
+    (["algo_kwargs.ent_coef=automatic"], "algo_kwargs.ent_coef"),
+    (["algo_kwargs.phi_net_arch=[32, 0]"], "algo_kwargs.phi_net_arch"),
+    (["algo_kwargs.policy_kwargs={net_arch: [32, 32], net_arc: [8]}"], "algo_kwargs.policy_kwargs.net_arc"),
+    (["algo_kwargs.policy_kwargs={net_arch: [-32]}"], "algo_kwargs.policy_kwargs.net_arch"),
+    (["algo_kwargs.policy_kwargs={n_critics: two}"], "algo_kwargs.policy_kwargs.n_critics"),
+    (["env.kwargs={start_nois: 0.1}"], "env.kwargs.start_nois"),
+    (["env.kwargs={max_step: fast}"], "env.kwargs.max_step"),
+    (["algo_kwargs.train_freq=[8, episodes]"], "algo_kwargs.train_freq"),
+    (["algo_kwargs.train_freq=0"], "algo_kwargs.train_freq"),
+    (["algo_kwargs.train_freq=[8, step, 1]"], "algo_kwargs.train_freq"),
 ]
 
 
@@ -292,6 +293,21 @@ def test_bad_config_file_fails_on_the_command_line_before_training(tmp_path, cap
     assert not (tmp_path / "run").exists()  # nothing was built or written
     with pytest.raises(ConfigError, match="config key 'profiles.gpu'"):
         load_config(TINY, profile="gpu")
+
+
+@pytest.mark.parametrize("key", ["env", "eval", "algo_kwargs", "env.kwargs"])
+def test_validate_names_a_null_section_and_train_writes_nothing(key, tmp_path, capsys):
+    data = yaml.safe_load(TINY.read_text())
+    parent, _, child = key.rpartition(".")
+    (data[parent] if parent else data)[child] = None
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    for command in (["validate", str(bad)], ["train", str(bad), "--out", str(tmp_path / "run")]):
+        with pytest.raises(SystemExit) as exit_info:
+            main(command)
+        err = capsys.readouterr().err
+        assert exit_info.value.code == 2 and f"config key '{key}' must be a mapping" in err and "Traceback" not in err
+    assert not (tmp_path / "run").exists()
 
 
 def test_every_config_and_sweep_validates(capsys, tmp_path, monkeypatch):

@@ -98,3 +98,21 @@ def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
     tiny_fog(other).learn(100).save(tmp_path / "other.zip")
     with pytest.raises(ValueError, match="other state statistics"):
         evaluate_saved_model(tmp_path / "other.zip", out_dir=tmp_path / "c", state_normalization="preset", **common)
+
+
+def test_load_with_an_env_checks_its_normalisation_as_set_env_does(tmp_path):
+    # A preset-trained model loaded onto raw states would train on them without a word (SB3's load
+    # attaches the env without set_env); load must refuse it, and still work without an env.
+    def cheetah(state_normalization):
+        return FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
+                          state_normalization=state_normalization, phi_net_arch=(8,))
+
+    tiny_fog(cheetah("preset")).save(tmp_path / "preset.zip")
+    with pytest.raises(ValueError, match="the model was trained with StateStatistics"):
+        FoG.load(tmp_path / "preset.zip", env=cheetah(None), device="cpu")
+    assert FoG.load(tmp_path / "preset.zip", device="cpu").state_normalization == preset_statistics("sb3_fog/HalfCheetah-v0")
+    same = FoG.load(tmp_path / "preset.zip", env=cheetah("preset"), device="cpu")
+    assert same.state_normalization == preset_statistics("sb3_fog/HalfCheetah-v0") and same.get_env() is not None
+    tiny_fog(cheetah(None)).save(tmp_path / "raw.zip")
+    with pytest.raises(ValueError, match="normalises states with StateStatistics"):
+        FoG.load(tmp_path / "raw.zip", env=cheetah("preset"), device="cpu")

@@ -27,6 +27,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from sb3_fog.cli_errors import reported_errors
 from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations, relabel_pairs
 from sb3_fog.dodont.instruction import frame_pairs, save_instruction_network, train_instruction_network
 from sb3_fog.experiments.config import ScoreConfig
@@ -167,8 +168,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    args = build_parser().parse_args(argv)
-    result = record(args) if args.command == "record" else train(args)
+    """Entry point; a score or an env that fails (ScoreError, RenderingUnavailable, ...) is one line on stderr."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    with reported_errors(f"{parser.prog} {args.command}"):
+        result = record(args) if args.command == "record" else train(args)
     print(json.dumps(result, indent=2))
 
 

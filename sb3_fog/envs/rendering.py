@@ -28,14 +28,16 @@ Example::
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import importlib.util
 import os
 import sys
+from collections.abc import Iterator
 from functools import cache
 from types import ModuleType, TracebackType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -174,6 +176,67 @@ def import_mujoco() -> ModuleType:
         f"importing mujoco failed while setting up MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r}: "
         f"{type(backend_error).__name__}: {backend_error}\n{_how_to_fix()}"
     ) from backend_error
+
+
+def backend_failure(error: BaseException, doing: str) -> RenderingBackendError:
+    """A :class:`RenderingBackendError` for a GL error met while ``doing`` something (e.g. rendering an env).
+
+    :param error: what MuJoCo or PyOpenGL raised (FatalError, NullFunctionError, AttributeError, ...).
+    :param doing: what failed, for the message ("rendering sb3_fog/HalfCheetah-v0").
+    """
+    requested = os.environ.get("MUJOCO_GL", "")
+    return RenderingBackendError(
+        f"{doing} failed with MUJOCO_GL={requested!r}: {type(error).__name__}: {error}\n{_how_to_fix()}"
+    )
+
+
+def make_env(env_id: Any, **kwargs: Any) -> Any:
+    """``gym.make(env_id, **kwargs)``, where a MuJoCo import that fails on ``MUJOCO_GL`` raises
+    :class:`RenderingBackendError` (naming the backend and the fix) instead of MuJoCo's own error.
+
+    MuJoCo checks ``MUJOCO_GL`` when it is imported, which a MuJoCo env's ``gym.make`` does first:
+    a bogus value stops even an env that never renders.
+
+    :param env_id: a registered id or ``EnvSpec``.
+    :param kwargs: ``gym.make`` arguments.
+    """
+    import gymnasium as gym
+
+    with gl_errors_as_backend_errors():
+        return gym.make(env_id, **kwargs)
+
+
+@contextlib.contextmanager
+def gl_errors_as_backend_errors() -> Iterator[None]:
+    """Re-raise a failure of MuJoCo's import inside the block (``MUJOCO_GL`` bogus, its libraries
+    missing) as :class:`RenderingBackendError`; any other error passes unchanged."""
+    try:
+        yield
+    except Exception as error:
+        if "mujoco" in sys.modules or not _raised_in_mujoco(error):
+            raise  # mujoco imported fine, or the failure is not its import: not the GL set-up
+        try:
+            import_mujoco()
+        except RenderingBackendError as backend_error:
+            raise backend_error from error
+        except ImportError:  # mujoco is not installed: the block's own error says more
+            pass
+        raise
+
+
+def _raised_in_mujoco(error: BaseException) -> bool:
+    """Whether ``error`` (or an error it was raised from) came out of a mujoco module's code."""
+    seen: set[int] = set()
+    current: BaseException | None = error
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        trace = current.__traceback__
+        while trace is not None:
+            if "mujoco" in trace.tb_frame.f_code.co_filename:
+                return True
+            trace = trace.tb_next
+        current = current.__cause__ or current.__context__
+    return False
 
 
 def _context_module_of(value: str) -> str:
@@ -319,7 +382,9 @@ __all__ = [
     "CameraRenderer",
     "RenderingBackendError",
     "backend_available",
+    "backend_failure",
     "configure_gl_backend",
     "import_mujoco",
+    "make_env",
     "make_fast_renderer",
 ]

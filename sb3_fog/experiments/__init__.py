@@ -1,10 +1,12 @@
 """Experiments from YAML configs: the ``sb3-fog`` command line (train, eval, sweep, report, validate).
 
 Layering (imports point down): ``config`` (schema, YAML, profiles, overrides) -> ``registry``
-(methods, scores, regions) -> ``validation`` -> ``builders`` (env, score, model) -> ``checkpoints``
--> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``export`` -> ``cli``.
+(methods, scores, regions) -> ``algo_checks`` -> ``validation`` -> ``builders`` (env, score, model)
+-> ``checkpoints`` -> ``resume`` (the newest checkpoint that loads) and ``locking`` (one trainer per
+run folder) -> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``export`` -> ``cli``.
 """
 
+from sb3_fog.experiments.checkpoints import CheckpointError
 from sb3_fog.experiments.config import (
     ConfigError,
     EnvConfig,
@@ -15,12 +17,16 @@ from sb3_fog.experiments.config import (
     load_config,
 )
 from sb3_fog.experiments.export import ExportedRun, ExportError, export_results
+from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.report import write_report
+from sb3_fog.experiments.resume import CheckpointWarning
 from sb3_fog.experiments.runner import RunExistsError, RunResult, train
 from sb3_fog.experiments.sweep import RunOutcome, RunSpec, SweepConfig, expand_sweep, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps, validate_config
 
 __all__ = [
+    "CheckpointError",
+    "CheckpointWarning",
     "ConfigError",
     "EnvConfig",
     "EvalConfig",
@@ -28,6 +34,7 @@ __all__ = [
     "ExportError",
     "ExportedRun",
     "RunExistsError",
+    "RunLockedError",
     "RunOutcome",
     "RunResult",
     "RunSpec",

@@ -1,23 +1,32 @@
-"""Checkpoints a run can resume from: SB3's ``CheckpointCallback`` (model + replay buffer), at epoch boundaries.
+"""Checkpoints a run can resume from: model + replay buffer, at epoch boundaries, that survive damage.
 
-SB3's own callback saves every ``save_freq`` env steps, which is usually in the middle of METRA's
-epoch (8 trajectories, then the gradient steps). A run resumed from there would lose the begun
-trajectories and, with ``train_freq`` in episodes, collect whole epochs after them, so it would end
-at a different total number of steps than an uninterrupted run and train on another schedule.
-:class:`EpochCheckpointCallback` saves when a rollout starts instead: after the previous epoch's
-gradient steps, with no trajectory begun. A run resumed from such a checkpoint goes through the same
-sequence of collections and trainings and ends at the same total.
+SB3's own ``CheckpointCallback`` saves every ``save_freq`` env steps, which is usually in the middle
+of METRA's epoch (8 trajectories, then the gradient steps). A run resumed from there would lose the
+begun trajectories and, with ``train_freq`` in episodes, collect whole epochs after them, so it
+would end at a different total number of steps than an uninterrupted run and train on another
+schedule. :class:`EpochCheckpointCallback` saves when a rollout starts instead: after the previous
+epoch's gradient steps, with no trajectory begun. A run resumed from such a checkpoint goes through
+the same sequence of collections and trainings and ends at the same total.
 
-Files, in ``save_path``: ``model_<steps>_steps.zip``, ``model_replay_buffer_<steps>_steps.pkl``
-(SB3's names) and ``latest.json``, written last and atomically, which names the newest complete
-pair: a run killed while saving resumes from the checkpoint before.
+Files, in ``save_path``: ``model_<steps>_steps.zip`` and ``model_replay_buffer_<steps>_steps.pkl``
+(SB3's names; each written under a ``.part`` name and renamed, so a killed save never leaves a
+half file under a checkpoint's name), then ``checkpoint_<steps>_steps.json`` (the pair is complete;
+it holds the run's wall-clock seconds) and ``latest.json`` (the newest pair), each written atomically.
+
+Files can still be damaged afterwards (a full disk, a copy cut short, an empty ``latest.json``).
+:func:`checkpoint_candidates` therefore reads the folder, not only ``latest.json``: every pair whose
+model is a readable zip and whose buffer ends as a pickle does, newest first, so that resuming can
+fall back to an older pair. Pruning keeps the newest ``keep`` pairs that pass that check and never
+deletes one of them.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +34,13 @@ from typing import Any
 from stable_baselines3.common.callbacks import CheckpointCallback
 
 LATEST = "latest.json"
+#: Any file of a checkpoint (model, buffer, manifest): a buffer without its model is a damaged checkpoint too.
+_CHECKPOINT_FILE = re.compile(r"^(?:model_|model_replay_buffer_|checkpoint_)(\d+)_steps\.(?:zip|pkl|json)$")
+_PICKLE_STOP = b"."  # the last opcode of every pickle: a truncated buffer file lacks it
+
+
+class CheckpointError(RuntimeError):
+    """No checkpoint of a run can be resumed from; the message names the files and what to do."""
 
 
 @dataclass(frozen=True)
@@ -37,38 +53,136 @@ class Checkpoint:
     wall_clock_s: float
 
 
-def latest_checkpoint(save_path: str | Path) -> Checkpoint | None:
-    """The checkpoint ``latest.json`` names in ``save_path``, or ``None`` if there is none (or its files are gone)."""
-    folder = Path(save_path)
-    try:
-        data = json.loads((folder / LATEST).read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    model = folder / data["model"]
-    buffer = folder / data["replay_buffer"] if data.get("replay_buffer") else None
-    if not model.is_file() or (buffer is not None and not buffer.is_file()):
-        return None
-    return Checkpoint(int(data["timesteps"]), model, buffer, float(data.get("wall_clock_s", 0.0)))
+def model_path(folder: Path, steps: int) -> Path:
+    """The model file of the checkpoint at ``steps`` (SB3's ``CheckpointCallback`` name)."""
+    return folder / f"model_{steps}_steps.zip"
+
+
+def buffer_path(folder: Path, steps: int) -> Path:
+    """The replay buffer file of the checkpoint at ``steps``."""
+    return folder / f"model_replay_buffer_{steps}_steps.pkl"
+
+
+def manifest_path(folder: Path, steps: int) -> Path:
+    """The file that marks the checkpoint at ``steps`` complete and keeps its wall-clock seconds."""
+    return folder / f"checkpoint_{steps}_steps.json"
+
+
+def write_text_atomically(path: str | Path, text: str) -> None:
+    """Write text to a temporary file and rename it: readers see the old file or the new one, never half."""
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text, encoding="utf-8")
+    os.replace(temporary, path)
 
 
 def write_json_atomically(path: str | Path, data: Any) -> None:
-    """Write JSON to a temporary file and rename it: readers see the old file or the new one, never half."""
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    os.replace(temporary, path)
+    """Write JSON atomically (:func:`write_text_atomically`)."""
+    write_text_atomically(path, json.dumps(data, indent=2) + "\n")
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def damage(checkpoint: Checkpoint) -> str | None:
+    """What is wrong with a checkpoint's files, found cheaply (``None``: they look intact).
+
+    The model must be a zip whose directory reads (it is at the end: a cut file has none) and that
+    holds SB3's ``data``; the buffer must end with a pickle's STOP byte. Damage inside a file shows
+    only when it is loaded, which is why resuming falls back on a failed load too.
+    """
+    try:
+        with zipfile.ZipFile(checkpoint.model) as archive:
+            if "data" not in archive.namelist():
+                return f"{checkpoint.model.name} holds no SB3 'data' entry: not a whole model file (truncated?)"
+    except FileNotFoundError:
+        return f"{checkpoint.model.name} is missing"
+    except (OSError, zipfile.BadZipFile) as error:
+        return f"{checkpoint.model.name} is not a readable zip file ({error}); truncated?"
+    if checkpoint.replay_buffer is None:
+        return None
+    try:
+        with open(checkpoint.replay_buffer, "rb") as file:
+            file.seek(0, os.SEEK_END)
+            if file.tell() == 0:
+                return f"{checkpoint.replay_buffer.name} is empty"
+            file.seek(-1, os.SEEK_END)
+            if file.read(1) != _PICKLE_STOP:
+                return f"{checkpoint.replay_buffer.name} does not end as a pickle does: truncated?"
+    except FileNotFoundError:
+        return f"{checkpoint.replay_buffer.name} is missing"
+    return None
+
+
+def _steps_on_disk(folder: Path) -> list[int]:
+    """The steps of every checkpoint with a file in ``folder``, newest first."""
+    if not folder.is_dir():
+        return []
+    steps = {int(match.group(1)) for path in folder.iterdir() if (match := _CHECKPOINT_FILE.match(path.name))}
+    return sorted(steps, reverse=True)
+
+
+def _checkpoint_at(folder: Path, steps: int, latest: dict[str, Any] | None, with_buffer: bool) -> Checkpoint:
+    manifest = _read_json(manifest_path(folder, steps)) or {}
+    wall_clock = manifest.get("wall_clock_s")
+    if wall_clock is None and latest is not None and latest.get("timesteps") == steps:
+        wall_clock = latest.get("wall_clock_s")  # a pair saved before manifests existed
+    buffer = buffer_path(folder, steps) if with_buffer else None
+    return Checkpoint(steps, model_path(folder, steps), buffer, float(wall_clock or 0.0))
+
+
+def checkpoint_candidates(
+    save_path: str | Path, with_buffer: bool = True
+) -> tuple[list[Checkpoint], list[str]]:
+    """Every checkpoint in ``save_path`` whose files look intact, newest first, and what is wrong with the rest.
+
+    :param save_path: the checkpoint folder.
+    :param with_buffer: a checkpoint needs its replay buffer (the runner saves one with every model).
+    :return: the intact checkpoints and one line per damaged one (a damaged ``latest.json`` too).
+    """
+    folder = Path(save_path)
+    latest = _read_json(folder / LATEST)
+    problems = []
+    if (folder / LATEST).exists() and latest is None:
+        problems.append(f"{LATEST} is empty or not JSON")
+    intact = []
+    for steps in _steps_on_disk(folder):
+        checkpoint = _checkpoint_at(folder, steps, latest, with_buffer)
+        problem = damage(checkpoint)
+        if problem is None:
+            intact.append(checkpoint)
+        else:
+            problems.append(problem)
+    return intact, problems
+
+
+def latest_checkpoint(save_path: str | Path) -> Checkpoint | None:
+    """The newest checkpoint in ``save_path`` whose files look intact, or ``None`` if there is none."""
+    intact, _ = checkpoint_candidates(save_path)
+    return intact[0] if intact else None
+
+
+def has_checkpoint_files(save_path: str | Path) -> bool:
+    """Whether ``save_path`` holds any checkpoint file (intact or not): a run that must not restart silently."""
+    folder = Path(save_path)  # a .part file is a save that never completed: no checkpoint
+    return folder.is_dir() and any(path.name == LATEST or _CHECKPOINT_FILE.match(path.name) for path in folder.iterdir())
 
 
 class EpochCheckpointCallback(CheckpointCallback):
     """SB3's :class:`CheckpointCallback` (model and replay buffer), saved when a rollout starts.
 
     It saves at the first rollout start at least ``every`` env steps after the last save (or after
-    the start of this session), then updates ``latest.json`` and deletes all but the newest
-    ``keep`` checkpoints (a pixel replay buffer takes gigabytes).
+    the start of this session), then writes the pair's manifest and ``latest.json`` and deletes the
+    checkpoints older than the newest ``keep`` intact ones (a pixel replay buffer takes gigabytes).
 
     :param every: env steps between checkpoints.
     :param save_path: the folder.
-    :param keep: the most recent checkpoints kept.
+    :param keep: the most recent intact checkpoints kept.
     :param save_replay_buffer: save the replay buffer too (needed to resume faithfully).
     :param wall_clock_offset: wall-clock seconds of earlier sessions of this run (resumed runs).
     :param session_start: ``time.perf_counter()`` when this session began (default: now), so that the
@@ -88,7 +202,6 @@ class EpochCheckpointCallback(CheckpointCallback):
     ) -> None:
         if every < 1 or keep < 1:
             raise ValueError(f"need every >= 1 and keep >= 1, got {every} and {keep}")
-        # save_freq=1: the parent's _on_step saves whenever this class calls it.
         super().__init__(
             save_freq=1, save_path=str(save_path), name_prefix="model", save_replay_buffer=save_replay_buffer, verbose=verbose
         )
@@ -113,20 +226,22 @@ class EpochCheckpointCallback(CheckpointCallback):
         """Save a checkpoint now (call it at an epoch boundary: when a rollout starts or after ``learn``)."""
         steps = self.model.num_timesteps
         self._last_save = steps
-        self.num_timesteps = steps  # BaseCallback refreshes it in on_step only; the file names read it
-        super()._on_step()
-        model = Path(self._checkpoint_path(extension="zip"))
-        buffer = Path(self._checkpoint_path("replay_buffer_", extension="pkl")) if self.save_replay_buffer else None
+        self.num_timesteps = steps
+        folder = Path(self.save_path)
+        model = model_path(folder, steps)
+        _save_renamed(model, self.model.save)
+        buffer = buffer_path(folder, steps) if self.save_replay_buffer else None
+        if buffer is not None:
+            _save_renamed(buffer, self.model.save_replay_buffer)  # type: ignore[attr-defined]
         wall_clock = self.wall_clock_offset + time.perf_counter() - self._session_start
-        write_json_atomically(
-            Path(self.save_path) / LATEST,
-            {
-                "timesteps": steps,
-                "model": model.name,
-                "replay_buffer": buffer.name if buffer else None,
-                "wall_clock_s": wall_clock,
-            },
-        )
+        record = {
+            "timesteps": steps,
+            "model": model.name,
+            "replay_buffer": buffer.name if buffer else None,
+            "wall_clock_s": wall_clock,
+        }
+        write_json_atomically(manifest_path(folder, steps), record)
+        write_json_atomically(folder / LATEST, record)
         self._prune()
         if self.verbose >= 1:
             print(f"Checkpoint at {steps} steps in {self.save_path}")
@@ -138,8 +253,22 @@ class EpochCheckpointCallback(CheckpointCallback):
         return self._last_save
 
     def _prune(self) -> None:
+        """Delete every checkpoint older than the newest ``keep`` intact ones (never one of those)."""
         folder = Path(self.save_path)
-        steps = sorted({int(path.stem.split("_")[-2]) for path in folder.glob("model_*_steps.zip")})
-        for old in steps[: -self.keep]:
-            for path in (folder / f"model_{old}_steps.zip", folder / f"model_replay_buffer_{old}_steps.pkl"):
-                path.unlink(missing_ok=True)
+        intact, _ = checkpoint_candidates(folder, with_buffer=self.save_replay_buffer)
+        if not intact:
+            return
+        oldest_kept = intact[: self.keep][-1].timesteps
+        for steps in _steps_on_disk(folder):
+            if steps < oldest_kept:
+                for path in (model_path(folder, steps), buffer_path(folder, steps), manifest_path(folder, steps)):
+                    path.unlink(missing_ok=True)
+        for leftover in folder.glob("*.part"):  # of a save that was killed
+            leftover.unlink(missing_ok=True)
+
+
+def _save_renamed(path: Path, save: Any) -> None:
+    """``save(temporary)`` then rename it to ``path``: a killed save leaves only a ``.part`` file."""
+    temporary = path.with_name(f"{path.name}.part")  # a suffix, so that SB3 adds none
+    save(temporary)
+    os.replace(temporary, path)

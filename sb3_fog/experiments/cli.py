@@ -26,11 +26,14 @@ from pathlib import Path
 
 import yaml
 
+from sb3_fog.cli_errors import reported_errors
 from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
 from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
+from sb3_fog.experiments.checkpoints import CheckpointError
 from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
 from sb3_fog.experiments.export import ExportError, export_results
+from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.registry import METHODS
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
@@ -101,17 +104,11 @@ def main(argv: list[str] | None = None) -> int:
         return _eval(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
+    commands = {"train": _train, "sweep": _sweep, "report": _report, "export": _export, "validate": _validate}
     try:
-        if args.command == "train":
-            return _train(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "report":
-            return _report(args)
-        if args.command == "export":
-            return _export(args)
-        return _validate(args)
-    except (ConfigError, FileNotFoundError, RunExistsError, ExportError) as error:
+        with reported_errors(f"sb3-fog {args.command}"):
+            return commands[args.command](args)
+    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError) as error:
         parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
     return 0
 
@@ -196,6 +193,8 @@ def _validate(args: argparse.Namespace) -> int:
     for file in args.files:
         data = load_yaml(file)
         sweep = is_sweep_file(data)
+        if sweep and not isinstance(data["base"], str):
+            raise ConfigError("base", f"must be the path of the base config (relative to {file}), got {data['base']!r}")
         base = load_yaml(Path(file).parent / data["base"]) if sweep else data
         # Without --profile: every profile of the (base) config, or its base values if it has none.
         profiles = [args.profile] if args.profile else sorted(base.get("profiles") or {}) or [None]

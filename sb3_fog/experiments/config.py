@@ -267,6 +267,8 @@ def _matches(value: Any, annotation: Any) -> bool | None:
         return True
     if annotation is None or annotation is type(None):
         return value is None
+    if dataclasses.is_dataclass(annotation):
+        return isinstance(value, dict)  # a section: ``env: null`` is no env
     origin = typing.get_origin(annotation)
     if origin in (typing.Union, types.UnionType):
         results = [_matches(value, member) for member in typing.get_args(annotation)]
@@ -315,7 +317,7 @@ def type_name(annotation: Any) -> str:
         return "null"
     if typing.get_origin(annotation) in (typing.Union, types.UnionType):
         return " or ".join(type_name(member) for member in typing.get_args(annotation))
-    if dataclasses.is_dataclass(annotation):
+    if dataclasses.is_dataclass(annotation) or annotation in (dict, Mapping) or typing.get_origin(annotation) in (dict, Mapping):
         return "a mapping"
     return getattr(annotation, "__name__", None) or str(annotation).replace("typing.", "")
 

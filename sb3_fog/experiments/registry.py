@@ -102,18 +102,28 @@ def signature_parameters(function: Callable[..., Any], skip: tuple[str, ...] = (
     return parameters, var_keyword
 
 
-def algorithm_parameters(cls: type[BaseAlgorithm]) -> dict[str, Parameter]:
-    """Every keyword ``cls(...)`` accepts: its ``__init__``'s, and its bases' where it passes ``**kwargs`` on (FR-SAC)."""
+def constructor_parameters(creator: Callable[..., Any]) -> tuple[dict[str, Parameter], bool]:
+    """Every keyword ``creator(...)`` accepts, and whether it takes any keyword besides (``**kwargs``
+    that end nowhere this can follow).
+
+    A class contributes its ``__init__``'s parameters, and its bases' where it passes ``**kwargs`` on
+    (FR-SAC, SB3's policies, Gymnasium's MuJoCo envs); a function its own.
+
+    :param creator: a class or a function.
+    :return: the named parameters, and ``True`` when unknown keywords cannot be ruled out.
+    """
+    if not isinstance(creator, type):
+        return signature_parameters(creator)
     parameters: dict[str, Parameter] = {}
-    for klass in cls.__mro__:
-        if "__init__" not in vars(klass):
+    for klass in creator.__mro__:
+        if klass is object or "__init__" not in vars(klass):
             continue
         own, var_keyword = signature_parameters(vars(klass)["__init__"])
         for name, parameter in own.items():
             parameters.setdefault(name, parameter)
         if not var_keyword:
-            break
-    return parameters
+            return parameters, False
+    return parameters, True  # **kwargs kept for something else (a wrapped base env): anything may be meant
 
 
 def torch_module_class(name: str) -> type | None:

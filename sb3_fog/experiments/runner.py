@@ -4,7 +4,7 @@ A run folder ``OUT`` holds::
 
     config.yaml           the resolved config (a resumed run must match it, budget aside)
     tb/                   TensorBoard logs (SB3's, plus eval/* from the evaluation callback)
-    checkpoints/          model + replay buffer at epoch boundaries, latest.json
+    checkpoints/          model + replay buffer at epoch boundaries, their manifests, latest.json
     eval/                 the evaluation callback's figures and evaluations.jsonl
     model.zip             the final model
     skills.png            the final evaluation's trajectories
@@ -12,7 +12,10 @@ A run folder ``OUT`` holds::
                           SHA-256 of each file the score config names (an instruction network, an LLM
                           score file), so two runs naming one path with different files can be told apart
 
-``metrics.json`` marks a finished run: sweeps skip a run that has one.
+    .lock                 held (``flock``) by the process training in the folder
+
+``metrics.json`` marks a finished run: sweeps skip a run that has one. A folder that holds any of
+these files (but the lock) is a run: ``train`` refuses it without ``resume``.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,14 +45,24 @@ from sb3_fog.experiments.builders import (
     eval_seed,
     load_model,
 )
-from sb3_fog.experiments.checkpoints import EpochCheckpointCallback, latest_checkpoint, write_json_atomically
+from sb3_fog.experiments.checkpoints import (
+    Checkpoint,
+    EpochCheckpointCallback,
+    has_checkpoint_files,
+    write_json_atomically,
+    write_text_atomically,
+)
 from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, config_from_dict, dump_config, plain
+from sb3_fog.experiments.locking import run_lock
+from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
 from sb3_fog.experiments.validation import budget_timesteps
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 
 METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"
 EVALUATIONS_FILE = "eval/evaluations.jsonl"  # the periodic evaluations, one JSON line each
+#: What a run writes into its folder: a folder holding any of them is not taken for a new run.
+RUN_ENTRIES = (CONFIG_FILE, METRICS_FILE, "model.zip", "skills.png", "tb", "eval", "checkpoints", "error.txt")
 
 
 def score_file_digests(kwargs: dict[str, Any], prefix: str = "score.kwargs") -> dict[str, dict[str, str]]:
@@ -115,7 +129,10 @@ def train(
 
     With ``resume=True`` a run with a checkpoint continues from it: the model and its replay
     buffer are loaded and trained, without resetting the step counter, until the config's budget;
-    a finished run is left as it is; a run without a checkpoint starts from scratch.
+    a damaged newest checkpoint is skipped for the next older intact one (with a
+    :class:`~sb3_fog.experiments.resume.CheckpointWarning`); a finished run is left as it is; a run
+    without any checkpoint file starts again from scratch. The folder is locked while training
+    (:mod:`sb3_fog.experiments.locking`).
 
     Example::
 
@@ -123,31 +140,84 @@ def train(
         print(result.report["metrics"]["state_coverage"])
 
     :param config: a validated config.
-    :param out_dir: the run folder.
+    :param out_dir: the run folder (an empty or missing one for a new run).
     :param resume: continue the run in ``out_dir`` instead of refusing to touch it.
     :param callbacks: more SB3 callbacks (after the checkpoint and evaluation callbacks).
     :param provenance: where the config came from (file, profile, overrides), for ``metrics.json``.
-    :raises RunExistsError: ``out_dir`` holds a run and ``resume`` is off.
+    :raises RunExistsError: ``out_dir`` holds a run (finished or not) and ``resume`` is off.
+    :raises RunLockedError: another process is training in ``out_dir``.
+    :raises CheckpointError: ``resume`` finds checkpoint files, but none that loads.
     :raises ConfigError: a resumed run's config differs from the saved one beyond :data:`RESUMABLE_KEYS`.
     """
     out = Path(out_dir)
-    checkpoint = latest_checkpoint(out / "checkpoints")
-    if not resume and (is_finished(out) or checkpoint is not None):
-        state = "finished" if is_finished(out) else "with checkpoints"
+    with run_lock(out):
+        return _train_locked(config, out, resume, callbacks, provenance)
+
+
+def run_state(out_dir: str | Path) -> str | None:
+    """What ``out_dir`` holds: ``"finished"``, ``"with checkpoints"``, ``"unfinished"`` (files of a run
+    without a checkpoint) or ``None`` (missing, empty, or no file a run writes)."""
+    out = Path(out_dir)
+    if is_finished(out):
+        return "finished"
+    if has_checkpoint_files(out / "checkpoints"):
+        return "with checkpoints"
+    return "unfinished" if any((out / name).exists() for name in RUN_ENTRIES) else None
+
+
+def _read_report(out: Path) -> dict[str, Any]:
+    path = out / METRICS_FILE
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        report = error
+    if not isinstance(report, dict):
+        raise RunExistsError(
+            f"{path} is damaged ({report}); it marks the run finished: restore it, or delete it to resume the "
+            "run from its last checkpoint"
+        )
+    return report
+
+
+def _resume_point(
+    config: ExperimentConfig, out: Path, resume: bool, budget: int
+) -> tuple[list[Checkpoint], RunResult | None]:
+    """The checkpoints to resume from (newest first; none: from step 0), or the result of a run that
+    has already trained ``budget`` steps. Refuses what must not be touched."""
+    state = run_state(out)
+    if not resume and state is not None:
         raise RunExistsError(f"{out} already holds a run ({state}): pass --resume to continue it, or choose another --out")
-    if (out / CONFIG_FILE).is_file() and resume:
+    if not resume:
+        return [], None
+    if (out / CONFIG_FILE).is_file():
         _check_same_config(config, out / CONFIG_FILE)
-    if is_finished(out) and resume:
-        report = json.loads((out / METRICS_FILE).read_text(encoding="utf-8"))
-        if report.get("total_timesteps", 0) >= budget_timesteps(config):
-            return RunResult(out, report, trained=False)
-        if checkpoint is None:
+    report = _read_report(out) if state == "finished" else None
+    if report is not None and report.get("total_timesteps", 0) >= budget:
+        return [], RunResult(out, report, trained=False)
+    candidates = resume_candidates(out / "checkpoints")
+    if report is not None:
+        if not candidates:
             steps = report.get("total_timesteps")
             raise RunExistsError(
                 f"{out} finished at {steps} steps without a checkpoint to continue from (checkpoint_every: 0)"
             )
         (out / METRICS_FILE).unlink()  # a larger budget: train on from the final checkpoint
-    out.mkdir(parents=True, exist_ok=True)
+    elif not candidates and state is not None:
+        warnings.warn(f"{out} has no checkpoint: training its run again from step 0", CheckpointWarning, 4)
+    return candidates, None
+
+
+def _train_locked(
+    config: ExperimentConfig,
+    out: Path,
+    resume: bool,
+    callbacks: Sequence[BaseCallback],
+    provenance: dict[str, Any] | None,
+) -> RunResult:
+    budget = budget_timesteps(config)
+    candidates, done = _resume_point(config, out, resume, budget)
+    if done is not None:
+        return done
     dump_config(config, out / CONFIG_FILE)
 
     th.set_num_threads(config.torch_threads)
@@ -156,49 +226,16 @@ def train(
     # Hashed when the score is built: the file this run learns from, even if it is replaced meanwhile.
     digests = score_file_digests(config.score.kwargs) if config.score is not None else {}  # METRA, LSD: no score
     provenance = {**(provenance or {}), "score_files": digests}
-    start_steps = checkpoint.timesteps if checkpoint is not None else 0
-    # A resumed session gets fresh env and torch seeds: it must not replay the first session's draws.
-    session_seed = config.seed + start_steps
-    env = build_train_env(config, score, seed=session_seed)
+    env = build_train_env(config, score, seed=config.seed)
     eval_env = build_eval_env(config, score)
-    tensorboard_log = out / "tb"
-    if checkpoint is not None:
-        model = load_model(config, checkpoint.model, env, tensorboard_log, checkpoint.replay_buffer, seed=session_seed)
-    else:
-        model = build_model(config, env, tensorboard_log)
-    wall_clock_offset = checkpoint.wall_clock_s if checkpoint is not None else 0.0
-    if checkpoint is not None:
-        _drop_evaluations_after(out / EVALUATIONS_FILE, checkpoint.timesteps)
-
-    all_callbacks: list[BaseCallback] = []
-    checkpoints = None
-    if config.checkpoint_every > 0:
-        checkpoints = EpochCheckpointCallback(
-            config.checkpoint_every,
-            out / "checkpoints",
-            keep=config.keep_checkpoints,
-            wall_clock_offset=wall_clock_offset,
-            session_start=session_start,
-            verbose=config.verbose,
-        )
-        all_callbacks.append(checkpoints)
-    if config.eval.every > 0:
-        evaluations = SkillEvaluationCallback(
-            eval_env,
-            eval_freq=config.eval.every,
-            n_skills=config.eval.n_skills,
-            log_dir=(out / EVALUATIONS_FILE).parent,
-            region=eval_region(config),
-            video_freq=config.eval.video_every,
-            video_skills=config.eval.video_skills,
-            seed=eval_seed(config),
-            verbose=config.verbose,
-        )
-        all_callbacks.append(evaluations)
-    all_callbacks.extend(callbacks)
-
-    budget = budget_timesteps(config)
     try:
+        model, checkpoint = _model_for_session(config, candidates, env, out)
+        # The evaluations a killed session made after its checkpoint (all of them without one) are redone.
+        _drop_evaluations_after(out / EVALUATIONS_FILE, checkpoint.timesteps if checkpoint is not None else 0)
+        wall_clock_offset = checkpoint.wall_clock_s if checkpoint is not None else 0.0
+        checkpoints = _checkpoint_callback(config, out, wall_clock_offset, session_start)
+        all_callbacks = [*([checkpoints] if checkpoints is not None else []), *_evaluation_callbacks(config, eval_env, out)]
+        all_callbacks.extend(callbacks)
         remaining = budget - model.num_timesteps
         if remaining > 0:
             model.learn(
@@ -222,6 +259,59 @@ def train(
     # Written last, atomically: it is what marks the run as finished.
     write_json_atomically(out / METRICS_FILE, report)
     return RunResult(out, report, trained=True)
+
+
+def _model_for_session(
+    config: ExperimentConfig, candidates: list[Checkpoint], env: Any, out: Path
+) -> tuple[Any, Checkpoint | None]:
+    """A new model, or the newest checkpoint that loads (with its replay buffer).
+
+    A resumed session gets fresh env and torch seeds (the run's seed + the checkpoint's steps): it
+    must not replay the first session's draws.
+    """
+    tensorboard_log = out / "tb"
+    if not candidates:
+        return build_model(config, env, tensorboard_log), None
+
+    def load(checkpoint: Checkpoint) -> Any:
+        seed = config.seed + checkpoint.timesteps
+        return load_model(config, checkpoint.model, env, tensorboard_log, checkpoint.replay_buffer, seed=seed)
+
+    return load_newest(candidates, load, out / "checkpoints")
+
+
+def _checkpoint_callback(
+    config: ExperimentConfig, out: Path, wall_clock_offset: float, session_start: float
+) -> EpochCheckpointCallback | None:
+    if config.checkpoint_every <= 0:
+        return None
+    return EpochCheckpointCallback(
+        config.checkpoint_every,
+        out / "checkpoints",
+        keep=config.keep_checkpoints,
+        wall_clock_offset=wall_clock_offset,
+        session_start=session_start,
+        verbose=config.verbose,
+    )
+
+
+def _evaluation_callbacks(config: ExperimentConfig, eval_env: Any, out: Path) -> list[BaseCallback]:
+    """The periodic evaluation, on multiples of ``eval.every`` counted from step 0 (resumed runs too)."""
+    if config.eval.every <= 0:
+        return []
+    return [
+        SkillEvaluationCallback(
+            eval_env,
+            eval_freq=config.eval.every,
+            n_skills=config.eval.n_skills,
+            log_dir=(out / EVALUATIONS_FILE).parent,
+            region=eval_region(config),
+            video_freq=config.eval.video_every,
+            video_skills=config.eval.video_skills,
+            seed=eval_seed(config),
+            verbose=config.verbose,
+        )
+    ]
 
 
 def _final_report(
@@ -266,15 +356,25 @@ def _final_report(
     }
 
 
+def _evaluation_steps(line: str) -> int | None:
+    """The ``timesteps`` of one line of ``evaluations.jsonl``; ``None`` for a line cut short by a kill."""
+    try:
+        record = json.loads(line)
+    except json.JSONDecodeError:
+        return None
+    steps = record.get("timesteps") if isinstance(record, dict) else None
+    return steps if isinstance(steps, int) else None
+
+
 def _drop_evaluations_after(path: Path, timesteps: int) -> None:
-    """Forget the evaluations a killed session made after its last checkpoint: the resumed session redoes
-    those steps, and ``evaluations.jsonl`` stays one learning curve."""
+    """Forget the evaluations a killed session made after its last checkpoint (and any line it left half
+    written): the resumed session redoes those steps, and ``evaluations.jsonl`` stays one learning curve."""
     if not path.is_file():
         return
-    lines = path.read_text(encoding="utf-8").splitlines()
-    kept = [line for line in lines if line.strip() and json.loads(line).get("timesteps", 0) <= timesteps]
+    lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    kept = [line for line in lines if (steps := _evaluation_steps(line)) is not None and steps <= timesteps]
     if len(kept) != len(lines):
-        path.write_text("".join(f"{line}\n" for line in kept), encoding="utf-8")
+        write_text_atomically(path, "".join(f"{line}\n" for line in kept))
 
 
 def load_run_config(out_dir: str | Path) -> ExperimentConfig:

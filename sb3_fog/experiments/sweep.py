@@ -20,6 +20,10 @@ Every run's config is validated before any run starts. A run whose ``metrics.jso
 skipped and a run with a checkpoint is resumed, so an interrupted sweep, started again, redoes
 only what did not finish.
 
+A run folder is locked while a process trains in it (:mod:`sb3_fog.experiments.locking`): a run
+that another process trains fails with a message naming the folder (and writes no ``error.txt``).
+Local workers die with the driver (``PR_SET_PDEATHSIG`` on Linux; killed on Ctrl-C elsewhere).
+
 Executors: ``local`` (``concurrent.futures.ProcessPoolExecutor``, spawn context) or ``ray``
 (``ray.remote`` tasks on a local Ray instance or a cluster at ``--ray-address``; the output folder
 must then be on a file system every node sees, and sb3_fog installed on every node).
@@ -27,17 +31,21 @@ must then be on a file system every node sees, and sb3_fog installed on every no
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_fog.experiments.checkpoints import latest_checkpoint
+from sb3_fog.experiments.checkpoints import has_checkpoint_files, latest_checkpoint
 from sb3_fog.experiments.config import (
     DEFAULT_SETTING,
     ConfigError,
@@ -50,9 +58,11 @@ from sb3_fog.experiments.config import (
     read_dataclass,
     resolve_profile,
 )
+from sb3_fog.experiments.locking import RunLockedError, is_locked
 from sb3_fog.experiments.validation import SAFE_NAME
 
 EXECUTORS = ("local", "ray")
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 
 
 @dataclass
@@ -172,12 +182,18 @@ def expand_sweep(
 
 
 def run_status(out_dir: str | Path) -> str:
-    """``finished`` (metrics.json), ``partial`` (a checkpoint to resume) or ``new``."""
+    """``finished`` (metrics.json), ``running`` (another process holds the folder's lock), ``partial``
+    (an intact checkpoint to resume), ``damaged`` (checkpoint files, none intact) or ``new``."""
     from sb3_fog.experiments.runner import is_finished
 
+    checkpoints = Path(out_dir) / "checkpoints"
     if is_finished(out_dir):
         return "finished"
-    return "partial" if latest_checkpoint(Path(out_dir) / "checkpoints") is not None else "new"
+    if is_locked(out_dir):
+        return "running"
+    if latest_checkpoint(checkpoints) is not None:
+        return "partial"
+    return "damaged" if has_checkpoint_files(checkpoints) else "new"
 
 
 def run_one(config: dict[str, Any], out_dir: str, provenance: dict[str, Any], cwd: str) -> dict[str, Any]:
@@ -198,6 +214,9 @@ def run_one(config: dict[str, Any], out_dir: str, provenance: dict[str, Any], cw
     start = time.perf_counter()
     try:
         result = train(config_from_dict(config), out_dir, resume=True, provenance=provenance)
+    except RunLockedError as error:
+        # The folder is another process's: its error.txt is not ours to write, or to delete.
+        raise RuntimeError(f"{type(error).__name__}: {error}") from None
     except Exception as error:
         text = traceback.format_exc()
         Path(out_dir).mkdir(parents=True, exist_ok=True)
@@ -265,15 +284,55 @@ def _outcome(name: str, get: Callable[[], dict[str, Any]]) -> RunOutcome:
     return RunOutcome(name, result["status"], result["seconds"])
 
 
+def die_with_driver(driver_pid: int) -> None:
+    """Pool initializer: end this worker when the sweep driver dies, however it dies.
+
+    On Linux the kernel sends SIGKILL to the worker when its parent exits (``PR_SET_PDEATHSIG``):
+    a killed driver must not leave a worker training on, which a rerun of the sweep would then
+    train beside in the same folder. A driver that died before this ran is noticed by the parent id.
+
+    :param driver_pid: the driver's process id (the worker's parent).
+    """
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+            errno = ctypes.get_errno()
+            warnings.warn(f"prctl(PR_SET_PDEATHSIG) failed (errno {errno}): this worker may outlive the driver", stacklevel=2)
+    if os.getppid() != driver_pid:
+        os._exit(1)
+
+
+def _kill_workers(older: set[multiprocessing.process.BaseProcess]) -> None:
+    """Kill this process's multiprocessing children that are not in ``older``: the pool's workers."""
+    for process in set(multiprocessing.active_children()) - older:
+        process.kill()
+        process.join(timeout=10)
+
+
 def _run_local(jobs: list[Job], workers: int | None, ray_address: str | None) -> Iterable[tuple[str, RunOutcome]]:
     if not jobs:
         return
     # spawn: a fresh interpreter per worker (fork would copy torch's threads and locks)
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers or os.cpu_count() or 1, len(jobs)), mp_context=context) as pool:
+    older = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers or os.cpu_count() or 1, len(jobs)),
+        mp_context=context,
+        initializer=die_with_driver,
+        initargs=(os.getpid(),),
+    )
+    try:
         futures: dict[Future, str] = {pool.submit(run_one, *job[1:]): job[0] for job in jobs}
         for future in as_completed(futures):
             yield futures[future], _outcome(futures[future], future.result)
+    except BaseException:
+        # Ctrl-C, SystemExit, or the consumer gave up: shutting the pool down would wait for every
+        # running run to finish training; the workers are stopped instead (checkpoints survive it).
+        pool.shutdown(wait=False, cancel_futures=True)
+        _kill_workers(older)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_ray(jobs: list[Job], workers: int | None, ray_address: str | None) -> Iterable[tuple[str, RunOutcome]]:

@@ -7,16 +7,18 @@ method exist and their arguments match their signatures, the budget can be count
 
 from __future__ import annotations
 
-import inspect
 import re
 from typing import Any
 
 import gymnasium as gym
+from gymnasium.envs.registration import load_env_creator
 
 import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS
+from sb3_fog.envs.rendering import gl_errors_as_backend_errors
 from sb3_fog.envs.statistics import STATE_STATISTICS
 from sb3_fog.evaluate import named_region
+from sb3_fog.experiments.algo_checks import check_algorithm
 from sb3_fog.experiments.config import (
     ConfigError,
     EnvConfig,
@@ -30,20 +32,21 @@ from sb3_fog.experiments.registry import (
     HEAVY_SCORES,
     METHODS,
     REGION_NAMES,
-    RESERVED_ALGO_KWARGS,
     SCORE_METHODS,
     SCORES,
     SKILL_METHODS,
-    algorithm_parameters,
-    policy_names,
+    Parameter,
+    constructor_parameters,
     score_uses,
     signature_parameters,
-    torch_module_class,
 )
 from sb3_fog.wrappers import FoGWrapper
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+#: ``gym.make``'s own keyword arguments (besides the env's).
+_GYM_MAKE_ARGS = {name: Parameter(Any, False) for name in ("max_episode_steps", "disable_env_checker", "render_mode")}
 
 #: FoGWrapper arguments the ``env`` section sets itself (or the runner does).
 _MANAGED_WRAPPER_ARGS = ("env", "skill_dim", "discrete", "score", "score_every", "score_key", "state_normalization", "skills", "phi")
@@ -75,11 +78,11 @@ def validate_config(config: ExperimentConfig) -> None:
             "env.vec_scoring",
             "must be true with a CLIP score and vec_env 'subproc' (one model in the main process, not one per env)",
         )
-    _check_algorithm(config)
+    check_algorithm(config)
     _check_budget(config)
     _check_eval(config)
-    for key in ("checkpoint_every", "torch_threads", "keep_checkpoints", "trajectories_per_epoch", "verbose"):
-        minimum = 0 if key in ("checkpoint_every", "verbose") else 1
+    for key in ("seed", "checkpoint_every", "torch_threads", "keep_checkpoints", "trajectories_per_epoch", "verbose"):
+        minimum = 0 if key in ("seed", "checkpoint_every", "verbose") else 1  # numpy takes no negative seed
         if getattr(config, key) < minimum:
             raise ConfigError(key, f"must be >= {minimum}, got {getattr(config, key)}")
 
@@ -110,11 +113,7 @@ def _check_env(env: EnvConfig, method: str) -> None:
             )
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
-    steps = env.kwargs.get("max_episode_steps")
-    if steps is not None:
-        check_value("env.kwargs.max_episode_steps", steps, int)
-        if steps < 1:
-            raise ConfigError("env.kwargs.max_episode_steps", f"must be >= 1, got {steps}")
+    _check_env_kwargs(env)
     if env.wrapper_kwargs and method not in SKILL_METHODS:
         raise ConfigError("env.wrapper_kwargs", f"has no use with {method}: it trains on ScoreReward, not FoGWrapper")
     parameters, _ = signature_parameters(FoGWrapper.__init__, skip=("self", *_MANAGED_WRAPPER_ARGS))
@@ -126,6 +125,28 @@ def _check_env(env: EnvConfig, method: str) -> None:
         if name not in parameters:
             raise unknown_key_error(key, name, parameters, what=" (not a FoGWrapper argument)")
         check_value(key, value, parameters[name].annotation)
+
+
+def _check_env_kwargs(env: EnvConfig) -> None:
+    """``env.kwargs`` against ``gym.make``'s own arguments and the env's constructor (where it can be
+    followed: pixel envs pass unknown keywords on to their base env, which is not checked here)."""
+    steps = env.kwargs.get("max_episode_steps")
+    if steps is not None:
+        check_value("env.kwargs.max_episode_steps", steps, int)
+        if steps < 1:
+            raise ConfigError("env.kwargs.max_episode_steps", f"must be >= 1, got {steps}")
+    spec = gym.spec(env.id)
+    with gl_errors_as_backend_errors():  # loading a MuJoCo env's class imports mujoco, which reads MUJOCO_GL
+        creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    parameters, takes_more = constructor_parameters(creator)
+    known = {**parameters, **_GYM_MAKE_ARGS}
+    for name, value in env.kwargs.items():
+        key = f"env.kwargs.{name}"
+        if name not in known:
+            if takes_more:
+                continue
+            raise unknown_key_error(key, name, known, what=f" (neither a gym.make argument nor one of {spec.entry_point})")
+        check_value(key, value, known[name].annotation)
 
 
 def validate_score(score: ScoreConfig, key: str) -> None:
@@ -148,46 +169,6 @@ def validate_score(score: ScoreConfig, key: str) -> None:
     if score.name == "noisy":
         inner = read_dataclass(ScoreConfig, score.kwargs["score"], f"{key}.kwargs.score.")
         validate_score(inner, f"{key}.kwargs.score")
-
-
-def _check_algorithm(config: ExperimentConfig) -> None:
-    cls = METHODS[config.method]
-    if config.policy not in cls.policy_aliases:
-        raise ConfigError(
-            "policy",
-            f"names an unknown policy {config.policy!r} for {cls.__name__}; choose one of {', '.join(policy_names(cls))}",
-        )
-    parameters = algorithm_parameters(cls)
-    for name, value in config.algo_kwargs.items():
-        key = f"algo_kwargs.{name}"
-        if name in RESERVED_ALGO_KWARGS:
-            raise ConfigError(key, f"cannot be set here: {RESERVED_ALGO_KWARGS[name]}")
-        if name not in parameters:
-            raise unknown_key_error(
-                key, name, set(parameters) - set(RESERVED_ALGO_KWARGS), what=f" ({cls.__name__} takes no argument {name!r})"
-            )
-        check_value(key, value, parameters[name].annotation)
-    policy_kwargs = config.algo_kwargs.get("policy_kwargs") or {}
-    for name, value in policy_kwargs.items():
-        if name.endswith("activation_fn") and isinstance(value, str) and torch_module_class(value) is None:
-            raise ConfigError(
-                f"algo_kwargs.policy_kwargs.{name}", f"names no torch.nn module class: {value!r} (e.g. ReLU, Tanh, ELU)"
-            )
-    train_freq = config.algo_kwargs.get("train_freq", _default(cls, "train_freq"))
-    if config.env.n_envs > 1 and isinstance(train_freq, (list, tuple)) and len(train_freq) == 2 and train_freq[1] == "episode":
-        raise ConfigError(
-            "algo_kwargs.train_freq",
-            f"is counted in episodes, which SB3 refuses with {config.env.n_envs} envs: use [episode_length, step] "
-            "(each env collects one trajectory per epoch)",
-        )
-
-
-def _default(cls: type, name: str) -> Any:
-    for klass in cls.__mro__:
-        init = vars(klass).get("__init__")
-        if init is not None and name in inspect.signature(init).parameters:
-            return inspect.signature(init).parameters[name].default
-    return None
 
 
 def episode_length(config: ExperimentConfig) -> int | None:
@@ -228,8 +209,8 @@ def _check_budget(config: ExperimentConfig) -> None:
 
 def _check_eval(config: ExperimentConfig) -> None:
     evaluation = config.eval
-    for key, minimum in (("every", 0), ("n_skills", 1), ("video_every", 0), ("video_skills", 1)):
-        if getattr(evaluation, key) < minimum:
+    for key, minimum in (("every", 0), ("n_skills", 1), ("video_every", 0), ("video_skills", 1), ("seed", 0)):
+        if getattr(evaluation, key) is not None and getattr(evaluation, key) < minimum:
             raise ConfigError(f"eval.{key}", f"must be >= {minimum}, got {getattr(evaluation, key)}")
     if evaluation.region is not None:
         if evaluation.region not in REGION_NAMES:

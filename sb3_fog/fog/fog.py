@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -221,12 +223,36 @@ class FoG(SAC):
         skills = self._attach_env(self.env)  # type: ignore[arg-type]
         if skills != self.skill_space:
             raise ValueError(f"the new env's skills {skills} differ from the model's {self.skill_space}")
+        self._check_state_normalization()
+
+    def _check_state_normalization(self) -> None:
+        """The env must normalise states as in training: a preset-trained model on raw states learns nonsense."""
         statistics = state_normalization_of(self.env)  # type: ignore[arg-type]
         if statistics != self.state_normalization:
             raise ValueError(
                 f"the new env normalises states with {statistics}, the model was trained with {self.state_normalization}: "
                 "build it with the same FoGWrapper(state_normalization=...)"
             )
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfFoG],
+        path: str | Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfFoG:
+        """SB3's ``load``; with an ``env``, it must normalise states as the saved model's did (as :meth:`set_env`)."""
+        model = super().load(
+            path, env=env, device=device, custom_objects=custom_objects, print_system_info=print_system_info,
+            force_reset=force_reset, **kwargs,
+        )
+        if env is not None:
+            model._check_state_normalization()
+        return model
 
     def _setup_model(self) -> None:
         if self.target_entropy == "metra":

@@ -161,10 +161,14 @@ class ScoreWorker:
         self.close()
         folder = tempfile.mkdtemp(prefix="sb3_fog_score_")
         os.chmod(folder, 0o500)  # empty and unwritable: the worker's root (or working folder)
-        process = subprocess.Popen(
-            [sys.executable, "-I", str(RUNNER)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL, cwd=folder, env=_worker_env(), close_fds=True, start_new_session=True,
-        )  # fmt: skip
+        try:
+            process = subprocess.Popen(
+                [sys.executable, "-I", str(RUNNER)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL, cwd=folder, env=_worker_env(), close_fds=True, start_new_session=True,
+            )  # fmt: skip
+        except BaseException:
+            os.rmdir(folder)  # no worker: nothing may be left behind
+            raise
         self._process, self._owner, self._pending = process, os.getpid(), bytearray()
         assert process.stdin is not None
         os.set_blocking(process.stdin.fileno(), False)

@@ -10,6 +10,7 @@ import numpy as np
 import torch as th
 from torch.nn import functional as F
 
+from sb3_fog.scores.clip_weights import unknown_tag_problem, weights_help, weights_source
 from sb3_fog.scores.image_text import ImageTextScore, Intention
 
 PRECISIONS = ("fp32", "bf16", "fp16")
@@ -17,20 +18,6 @@ PRECISIONS = ("fp32", "bf16", "fp16")
 
 class CLIPWeightsError(RuntimeError):
     """The CLIP weights could not be loaded; the message says how to provide them."""
-
-
-def _weights_help(model_name: str, pretrained: str | None, error: Exception) -> str:
-    return (
-        f"could not load open_clip model {model_name!r} with pretrained={pretrained!r}: "
-        f"{type(error).__name__}: {error}\n"
-        "CLIP weights are downloaded from the internet the first time; on a machine without it, provide them:\n"
-        "  1. on a machine with internet: python -c \"import open_clip; open_clip.create_model("
-        f"'{model_name}', pretrained='{pretrained or 'openai'}', cache_dir='clip-cache')\"\n"
-        "     copy clip-cache/ over and pass cache_dir='clip-cache' (the same model name and tag);\n"
-        f"  2. or pass pretrained='/path/to/weights.pt' (an open_clip checkpoint file for {model_name!r});\n"
-        "  3. or pass model_name='local-dir:/path/to/folder' holding open_clip_config.json and the weights\n"
-        "     (open_clip_pytorch_model.bin or open_clip_model.safetensors)."
-    )
 
 
 def load_clip(
@@ -54,8 +41,11 @@ def load_clip(
 
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-    if pretrained is not None and Path(pretrained).suffix and not Path(pretrained).is_file():
-        raise CLIPWeightsError(_weights_help(model_name, pretrained, FileNotFoundError(f"no file {pretrained}")))
+    source = weights_source(model_name, pretrained)
+    if source == "file" and not Path(str(pretrained)).is_file():
+        raise CLIPWeightsError(weights_help(model_name, pretrained, FileNotFoundError(f"no file {pretrained}")))
+    if source == "tag" and unknown_tag_problem(model_name, str(pretrained)) is not None:
+        raise CLIPWeightsError(weights_help(model_name, pretrained))  # before open_clip would try the network
     try:
         model = open_clip.create_model(
             model_name,
@@ -66,7 +56,7 @@ def load_clip(
         )
         tokenizer = open_clip.get_tokenizer(model_name, cache_dir=cache_dir)
     except Exception as error:  # network, missing file, bad checkpoint: all need the same advice
-        raise CLIPWeightsError(_weights_help(model_name, pretrained, error)) from error
+        raise CLIPWeightsError(weights_help(model_name, pretrained, error)) from error
     model.eval()
     return model, tokenizer
 
