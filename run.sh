@@ -10,9 +10,24 @@ cd "$(dirname "$0")"
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv}
 
+# The hash of what the install depends on; the venv keeps the hash of its last good install.
+install_inputs_hash() {
+    cat setup.cfg constraints.txt pyproject.toml | "$PYTHON" -c 'import hashlib, sys; print(hashlib.sha256(sys.stdin.buffer.read()).hexdigest())'
+}
+
 setup() {
-    [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+    local stamp="$VENV/.sb3_fog-install-stamp" wanted
+    wanted=$(install_inputs_hash)
+    if [ -x "$VENV/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$wanted" ] \
+        && "$VENV/bin/python" -c 'import sb3_fog' 2>/dev/null; then
+        echo "run.sh: $VENV is up to date with setup.cfg and constraints.txt; no install (delete $stamp to force one)"
+        return 0
+    fi
+    [ -x "$VENV/bin/python" ] || { echo "run.sh: creating $VENV"; "$PYTHON" -m venv "$VENV"; }
+    echo "run.sh: installing the project into $VENV (pip, pinned by constraints.txt; the first time takes minutes)"
+    rm -f "$stamp"
     "$VENV/bin/python" -m pip install -q -c constraints.txt -e ".[dev]"
+    echo "$wanted" > "$stamp"
 }
 
 # The Debian package the judge kit's browser test needs (Chromium: the questionnaire is clicked in

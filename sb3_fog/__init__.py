@@ -9,6 +9,7 @@ from sb3_fog.fr_sac import FRSAC
 from sb3_fog.lsd import LSD
 from sb3_fog.metra import METRA
 from sb3_fog.phi import MetraPhi
+from sb3_fog.phi_training import PhiTrainingCallback, attach_phi
 from sb3_fog.scores import Score, ScoreError, StateScore
 from sb3_fog.skills import ContinuousSkills, DiscreteSkills, SkillSpace
 from sb3_fog.wrappers import FoGWrapper, SkillObservation, SkillReward, StateScoring
@@ -26,6 +27,7 @@ __all__ = [
     "FoGWrapper",
     "MetraPhi",
     "MetraPolicy",
+    "PhiTrainingCallback",
     "Score",
     "ScoreError",
     "SkillEvaluation",
@@ -35,6 +37,7 @@ __all__ = [
     "SkillSpace",
     "StateScore",
     "StateScoring",
+    "attach_phi",
     "evaluate_skills",
     "rollout_skills",
 ]

@@ -13,6 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Figure
 
 from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs.statistics import check_same_state_normalization
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
@@ -64,8 +65,9 @@ class SkillEvaluationCallback(BaseCallback):
         callback = SkillEvaluationCallback(eval_env, eval_freq=50_000, log_dir="runs/fog", video_freq=200_000)
         FoG("MlpPolicy", env, tensorboard_log="runs/fog").learn(2_000_000, callback=callback)
 
-    :param eval_env: a :class:`sb3_fog.FoGWrapper`-wrapped env with the model's skill space (not
-        the training env: evaluation must not cut training episodes). Its online reward is switched
+    :param eval_env: a :class:`sb3_fog.FoGWrapper`-wrapped env with the model's skill space and
+        state normalisation (``ValueError`` otherwise; not the training env: evaluation must not cut
+        training episodes). Its online reward is switched
         off: evaluation does not need it.
     :param eval_freq: env steps between evaluations: at the first step at or past each multiple of it,
         counted as ``model.num_timesteps`` from 0, also when training continues a saved model.
@@ -137,6 +139,7 @@ class SkillEvaluationCallback(BaseCallback):
         env_skills = self.eval_env.get_wrapper_attr("skill_space")
         if model_skills is not None and model_skills != env_skills:
             raise ValueError(f"the eval env's skills {env_skills} differ from the model's {model_skills}")
+        check_same_state_normalization(self.model, self.eval_env)
         # Rollouts ignore rewards: spare the eval env's phi its online updates.
         self.eval_env.get_wrapper_attr("set_intrinsic_reward")(False)
         # The model's counter: SB3 sets the callback's own num_timesteps only from the first step on.

@@ -156,6 +156,8 @@ def model_state_statistics(
         if statistics is not None and statistics != preset:
             raise ValueError(f"the model was trained with other state statistics than {env_id}'s preset")
         statistics = preset
+        if hasattr(model, "state_normalization"):
+            model.state_normalization = statistics  # what the caller says it saw: evaluation checks it
     return statistics
 
 

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs.statistics import check_same_state_normalization
 from sb3_fog.metrics import (
     Region,
     flip_percentage,
@@ -21,6 +22,8 @@ from sb3_fog.metrics import (
     state_coverage,
     upside_down_percentage,
 )
+from sb3_fog.phi import MetraPhi
+from sb3_fog.phi_training import attach_phi
 
 
 class Predictor(Protocol):
@@ -78,6 +81,17 @@ class SkillEvaluation:
     def per_trajectory(self) -> dict[str, list[float]]:
         """Metrics with one value per evaluation trajectory (in skill order)."""
         return {"max_abs_pitch": self.max_abs_pitch} if self.max_abs_pitch is not None else {}
+
+
+def use_model_phi(model: Any, env: gym.Env) -> None:
+    """Let ``env``'s reward read ``model.phi``, frozen, if the model has one and the env computes a reward."""
+    phi = getattr(model, "phi", None)
+    try:
+        computes_reward = env.get_wrapper_attr("intrinsic_reward")
+    except AttributeError:
+        return
+    if isinstance(phi, MetraPhi) and computes_reward:
+        attach_phi(env, phi)
 
 
 def rollout_skills(
@@ -153,7 +167,9 @@ def evaluate_skills(
         True
 
     :param model: the policy (``None``: uniform random actions, a baseline).
-    :param env: a FoGWrapper-wrapped env.
+    :param env: a FoGWrapper-wrapped env; it must normalise states as the model's training env did
+        (``ValueError`` otherwise). If it computes FoG's reward and the model has a ``phi`` (a stock
+        model trained with :class:`sb3_fog.PhiTrainingCallback`), it reads that phi, frozen.
     :param n_skills: number of evaluation skills (METRA: 48).
     :param layout: where position and pitch lie in the raw state; looked up for registered ids.
     :param region: a vectorised predicate on cell centres; gives :attr:`SkillEvaluation.region_share`.
@@ -162,6 +178,8 @@ def evaluate_skills(
     :param safe_region: DoDont's safe region (a vectorised predicate on cell centres); gives
         :attr:`SkillEvaluation.safe_state_coverage`.
     """
+    check_same_state_normalization(model, env)
+    use_model_phi(model, env)
     layout = layout or layout_of(env)
     skills = env.get_wrapper_attr("skill_space").evaluation_skills(n_skills, np.random.default_rng(seed))
     trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed, state_key=layout.state_key)

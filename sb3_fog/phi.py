@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch as th
@@ -130,6 +130,12 @@ class MetraPhi(nn.Module):
         xavier_init: bool = True,
     ) -> None:
         super().__init__()
+        # What __reduce__ rebuilds this phi from (its weights and optimiser states come after).
+        self._init_kwargs: dict[str, Any] = dict(
+            state_shape=state_shape, skill_dim=skill_dim, net_arch=tuple(net_arch), activation_fn=activation_fn,
+            learning_rate=learning_rate, dual_learning_rate=dual_learning_rate, initial_lambda=initial_lambda,
+            slack=slack, use_dual=use_dual, spectral_normalization=spectral_normalization, xavier_init=xavier_init,
+        )
         if initial_lambda <= 0:
             raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
         self.state_shape = (int(state_shape),) if np.isscalar(state_shape) else tuple(int(d) for d in state_shape)
@@ -157,6 +163,17 @@ class MetraPhi(nn.Module):
         self.log_lambda = nn.Parameter(th.tensor(math.log(initial_lambda), dtype=th.float32))
         self.optimizer = th.optim.Adam(self.net.parameters(), lr=learning_rate)
         self.lambda_optimizer = th.optim.Adam([self.log_lambda], lr=dual_learning_rate or learning_rate)
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # Pickled as constructor arguments plus CPU copies of the weights and both optimiser states: a
+        # stock SB3 model pickles its phi attribute on save, and a phi saved on a GPU must load on a
+        # CPU-only machine. deepcopy goes the same way and keeps the device.
+        state = {
+            "module": self.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "lambda_optimizer": self.lambda_optimizer.state_dict(),
+        }
+        return _rebuild_phi, (type(self), self._init_kwargs, _on_cpu(state), str(self.log_lambda.device))
 
     @property
     def lambda_value(self) -> float:
@@ -209,3 +226,37 @@ class MetraPhi(nn.Module):
             "penalty": losses.penalty.mean().item(),
             "lambda": self.lambda_value,
         }
+
+
+def _on_cpu(value: Any) -> Any:
+    """A copy of nested dicts / lists / tensors with every tensor on the CPU."""
+    if isinstance(value, th.Tensor):
+        return value.detach().to("cpu", copy=True)
+    if isinstance(value, dict):
+        return {key: _on_cpu(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_on_cpu(item) for item in value)
+    return value
+
+
+def _available(device: str) -> th.device:
+    """``device`` if this machine has it, else the CPU (a phi pickled on a GPU, loaded without one)."""
+    wanted = th.device(device)
+    if wanted.type == "cuda" and not th.cuda.is_available():
+        return th.device("cpu")
+    if wanted.type == "mps" and not (hasattr(th.backends, "mps") and th.backends.mps.is_available()):
+        return th.device("cpu")
+    return wanted
+
+
+def _rebuild_phi(cls: type[MetraPhi], init_kwargs: dict[str, Any], state: dict[str, Any], device: str) -> MetraPhi:
+    """Unpickle a :class:`MetraPhi`: construct, then load weights and optimiser states."""
+    # Construction draws initial weights that are overwritten at once: keep the global RNG untouched.
+    with th.random.fork_rng(devices=[]):
+        phi = cls(**init_kwargs)
+    phi.load_state_dict(state["module"])
+    phi.to(_available(device))
+    # After the move, so that Adam's moments land on the parameters' device.
+    phi.optimizer.load_state_dict(state["optimizer"])
+    phi.lambda_optimizer.load_state_dict(state["lambda_optimizer"])
+    return phi

@@ -1,5 +1,6 @@
 import gymnasium as gym
 import numpy as np
+import pytest
 
 from sb3_fog import FoGWrapper, evaluate_skills, rollout_skills
 from sb3_fog.scores import point_north
@@ -38,3 +39,28 @@ def test_same_seed_same_evaluation():
     a = evaluate_skills(None, env, n_skills=4, seed=3)
     b = evaluate_skills(None, env, n_skills=4, seed=3)
     np.testing.assert_array_equal(a.trajectories[2].states, b.trajectories[2].states)
+
+
+def test_an_eval_env_normalised_unlike_the_model_is_refused(tmp_path):
+    from conftest import tiny_fog
+    from stable_baselines3 import SAC
+
+    from sb3_fog.callbacks import SkillEvaluationCallback
+    from sb3_fog.envs.statistics import StateStatistics
+
+    statistics = StateStatistics((0.0, 0.0), (2.0, 2.0))
+
+    def point(normalization=None):
+        return FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=normalization, phi_net_arch=(8,))
+
+    model = tiny_fog(point(statistics))
+    with pytest.raises(ValueError, match="feeds the policy raw states, but the model was trained on states normalised"):
+        evaluate_skills(model, point(), n_skills=2)
+    with pytest.raises(ValueError, match="FoGWrapper\\(state_normalization=...\\)"):
+        model.learn(10, callback=SkillEvaluationCallback(point(), log_dir=tmp_path))
+    assert evaluate_skills(model, point(statistics), n_skills=2).state_coverage > 0
+    # a stock model is compared with its training env
+    stock = SAC("MlpPolicy", point(), learning_starts=10, policy_kwargs={"net_arch": [8]})
+    with pytest.raises(ValueError, match="feeds the policy states normalised"):
+        evaluate_skills(stock, point(statistics), n_skills=2)
+    evaluate_skills(None, point(statistics), n_skills=2)  # random actions: nothing to compare

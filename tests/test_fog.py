@@ -230,3 +230,56 @@ def test_warmup_samples_the_initial_policy_like_metra(monkeypatch, sample_policy
         np.testing.assert_allclose(actions, np.tile(marker, (100, 1)), rtol=1e-5)
     else:
         assert not np.isclose(actions, marker).all(axis=1).any() and actions.std(axis=0).min() > 0.3
+
+
+def test_episode_train_freq_with_several_envs_becomes_steps_per_env(tmp_path):
+    model = tiny_fog(make_vec_env(north_env, n_envs=3))  # FoG's default (8, "episode"); 50-step episodes
+    assert (model.train_freq.frequency, model.train_freq.unit.value) == (134, "step")  # ceil(8 * 50 / 3)
+    model.learn(500)
+    assert model._n_updates > 0
+    model.save(tmp_path / "fog")
+    for n_envs, expected in ((2, (200, "step")), (1, (8, "episode"))):
+        loaded = FoG.load(tmp_path / "fog", env=make_vec_env(north_env, n_envs=n_envs))
+        assert (loaded.train_freq.frequency, loaded.train_freq.unit.value) == expected
+    untimed = make_vec_env(lambda: FoGWrapper(gym.make("sb3_fog/PointNav-v0", max_episode_steps=None).unwrapped, skill_dim=2), n_envs=2)
+    with pytest.raises(ValueError, match="one env only.*train_freq=\\(episode_length, 'step'\\)"):
+        tiny_fog(untimed)
+
+
+def test_action_noise_is_accepted_and_n_steps_is_refused_with_the_reason():
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    noise = NormalActionNoise(np.zeros(2), np.full(2, 0.1))
+    model = tiny_fog(north_env(), action_noise=noise).learn(150)
+    assert model.action_noise is noise
+    with pytest.raises(ValueError, match="n_steps=3: FoG relabels"):
+        tiny_fog(north_env(), n_steps=3)
+
+
+def test_loading_with_another_methods_class_is_refused(tmp_path):
+    tiny_fog(north_env()).save(tmp_path / "fog")
+    tiny_fog(north_env(), algorithm=METRA).save(tmp_path / "metra")
+    with pytest.raises(ValueError, match="holds a FoG model; load it with sb3_fog.FoG.load, not METRA.load"):
+        METRA.load(tmp_path / "fog")
+    with pytest.raises(ValueError, match="holds a METRA model"):
+        FoG.load(tmp_path / "metra")
+    assert type(METRA.load(tmp_path / "metra")) is METRA
+
+
+def test_vec_normalize_is_refused():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    with pytest.raises(ValueError, match="VecNormalize.*state_normalization"):
+        tiny_fog(VecNormalize(make_vec_env(north_env, n_envs=2)))
+    tiny_fog(VecNormalize(make_vec_env(north_env, n_envs=2), norm_obs=False, norm_reward=False))  # a no-op is fine
+
+
+def test_episode_return_is_the_task_return_wherever_monitor_sits():
+    def cheetah(env=None):
+        return FoGWrapper(env or gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2, phi_net_arch=(8,))
+
+    returns = []
+    for env in (make_vec_env(cheetah), make_vec_env("sb3_fog/HalfCheetah-v0", wrapper_class=cheetah)):
+        model = tiny_fog(env, train_freq=(1, "episode")).learn(400)
+        returns.append([info["r"] for info in model.ep_info_buffer])
+    assert len(returns[0]) == 2 and returns[0] == returns[1] and all(value != 0.0 for value in returns[0])

@@ -48,7 +48,7 @@ def test_set_skill_reaches_the_skill_observation():
     assert env.skill_space.dim == 3 and env.state_dim == 2
 
 
-def test_without_intrinsic_reward_gives_the_training_observation_and_no_reward():
+def test_without_intrinsic_reward_gives_the_training_observation_and_the_task_reward():
     def make(constructor, **kwargs):
         return constructor(gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2, score=halfcheetah_not_flipped(),
                            state_normalization="preset", **kwargs)
@@ -67,6 +67,40 @@ def test_without_intrinsic_reward_gives_the_training_observation_and_no_reward()
     np.testing.assert_array_equal(step_a, step_b)
     np.testing.assert_array_equal(info_a["state"], info_b["state"])
     assert info_b["score"] == info_a["score"] == 1.0
-    assert reward_a != 0.0 and reward_b == 0.0 and not rollout.train_phi and rollout.memory is None
+    # The env's own reward passes through (what SB3's Monitor logs as the return); phi is untouched.
+    assert reward_a != reward_b == info_b["task_reward"] == info_a["task_reward"] != 0.0
+    assert not rollout.train_phi and rollout.memory is None
     assert rollout.state_normalization == trained.state_normalization is not None
     assert sum(p.numel() for p in rollout.phi.parameters()) < sum(p.numel() for p in trained.phi.parameters())
+
+
+def test_spec_rebuilds_the_same_stack_and_goes_to_json():
+    from gymnasium.envs.registration import EnvSpec
+
+    from sb3_fog.envs.statistics import StateStatistics
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=StateStatistics((0.0, 1.0), (2.0, 4.0)))
+    # only FoGWrapper itself on top of the base env's spec: it builds its inner wrappers again
+    assert [wrapper.name for wrapper in env.spec.additional_wrappers] == ["FoGWrapper"]
+    rebuilt = gym.make(env.spec)
+    assert rebuilt.observation_space == env.observation_space and rebuilt.observation_space.shape == (4,)
+    assert rebuilt.get_wrapper_attr("state_normalization") == env.state_normalization
+    from_json = gym.make(EnvSpec.from_json(env.spec.to_json()))
+    assert from_json.observation_space == env.observation_space
+    assert from_json.get_wrapper_attr("skill_space") == env.skill_space
+
+
+def test_spec_with_a_score_rebuilds_but_is_not_json():
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=3, discrete=True, score=point_north())
+    rebuilt = gym.make(env.spec)
+    assert rebuilt.get_wrapper_attr("skill_space") == env.skill_space
+    assert rebuilt.observation_space == env.observation_space
+    with pytest.raises(TypeError, match="StateScore"):
+        env.spec.to_json()
+
+
+def test_state_normalization_as_a_mapping_is_checked():
+    with pytest.raises(ValueError, match="'mean' and 'std'"):
+        FoGWrapper(gym.make("sb3_fog/PointNav-v0"), state_normalization={"mean": [0.0, 0.0]})
+    with pytest.raises(ValueError, match="finite"):
+        FoGWrapper(gym.make("sb3_fog/PointNav-v0"), state_normalization={"mean": [0.0, 0.0], "std": [0.0, 1.0]})

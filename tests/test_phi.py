@@ -157,3 +157,47 @@ def test_spectral_normalisation_covers_the_pixel_encoder():
     layers = [m for m in phi.net.modules() if isinstance(m, (th.nn.Conv2d, th.nn.Linear))]
     assert sum(isinstance(m, th.nn.Conv2d) for m in layers) == 4
     assert all(th.nn.utils.parametrize.is_parametrized(m, "weight") for m in layers)
+
+
+def _trained_phi(**kwargs) -> MetraPhi:
+    phi = MetraPhi(3, 2, net_arch=(16,), **kwargs)
+    generator = th.Generator().manual_seed(0)
+    for _ in range(3):
+        phi.update(th.randn(8, 3, generator=generator), th.randn(8, 3, generator=generator), th.randn(8, 2, generator=generator),
+                   weights=th.rand(8, generator=generator))
+    return phi
+
+
+@pytest.mark.parametrize("spectral_normalization", [False, True])
+def test_pickle_and_deepcopy_keep_weights_lambda_and_optimiser_states(spectral_normalization):
+    import copy
+    import pickle
+
+    phi = _trained_phi(spectral_normalization=spectral_normalization, learning_rate=3e-4, dual_learning_rate=1e-3)
+    state = th.random.get_rng_state()
+    copies = [pickle.loads(pickle.dumps(phi)), copy.deepcopy(phi)]
+    assert th.equal(state, th.random.get_rng_state())  # rebuilding draws no global random numbers
+    batch = th.ones(8, 3), th.zeros(8, 3), th.ones(8, 2) / 2**0.5
+    expected = phi.update(*batch)
+    for twin in copies:
+        assert twin.optimizer.param_groups[0]["lr"] == 3e-4 and twin.lambda_optimizer.param_groups[0]["lr"] == 1e-3
+        # the same next step: same weights, same Adam moments and step counts, same lambda
+        assert twin.update(*batch) == expected
+        assert all(a.data_ptr() != b.data_ptr() for a, b in zip(twin.parameters(), phi.parameters()))
+
+
+def test_pickled_phi_holds_cpu_tensors_and_loads_without_the_saved_device(monkeypatch):
+    import pickle
+
+    from sb3_fog import phi as phi_module
+
+    phi = _trained_phi()
+    rebuild, (cls, init_kwargs, state, device) = phi.__reduce__()
+    tensors = [value for value in state["module"].values()]
+    assert all(tensor.device.type == "cpu" for tensor in tensors) and device == "cpu"
+    # A phi pickled on a GPU machine: the device string says cuda; without CUDA it lands on the CPU.
+    monkeypatch.setattr(th.cuda, "is_available", lambda: False)
+    restored = rebuild(cls, init_kwargs, state, "cuda:0")
+    assert restored.log_lambda.device.type == "cpu" and restored.lambda_value == phi.lambda_value
+    assert phi_module._available("cuda:1") == th.device("cpu")
+    assert pickle.loads(pickle.dumps(restored)).lambda_value == phi.lambda_value

@@ -106,3 +106,20 @@ def test_transition_memory_samples_scores_with_the_transitions():
     states, next_states, _, scores = memory.sample(16, np.random.default_rng(0))
     np.testing.assert_allclose(scores, states[:, 0] / 4)
     assert TransitionMemory(2, 1, 1).scores.tolist() == [1.0, 1.0]  # a transition without a score counts fully
+
+
+def test_set_phi_checks_the_shape_and_load_phi_state_copies_weights():
+    from sb3_fog import FoGWrapper
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(16,))
+    with pytest.raises(ValueError, match="phi maps"):
+        env.set_phi(MetraPhi(3, 2, net_arch=(16,)))
+    other = MetraPhi(2, 2, net_arch=(16,), initial_lambda=5.0)
+    env.load_phi_state(other.state_dict())
+    assert env.phi is not other and env.phi.lambda_value == pytest.approx(5.0)
+    env.set_phi(other)
+    assert env.phi is other
+    env.set_phi_training(False)
+    assert env.memory is None and not env.train_phi
+    env.set_phi_training(True)
+    assert env.memory is not None and env.memory.capacity == 100_000

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -65,6 +66,49 @@ STATE_STATISTICS: dict[str, StateStatistics] = {
 }
 #: Same body and state layout as HalfCheetah-v0 (only the floor and the camera differ).
 STATE_STATISTICS["sb3_fog/HalfCheetahFrames-v0"] = STATE_STATISTICS["sb3_fog/HalfCheetah-v0"]
+
+
+def state_normalization_of(env: Any) -> StateStatistics | None:
+    """The fixed statistics a FoGWrapper-wrapped env (or a VecEnv of them) normalises states with, or ``None``."""
+    if hasattr(env, "get_attr") and hasattr(env, "num_envs"):  # a SB3 VecEnv
+        try:
+            statistics = env.get_attr("state_normalization")
+        except AttributeError:
+            return None
+        if any(entry != statistics[0] for entry in statistics):
+            raise ValueError("all envs must normalise their states with the same statistics")
+        return statistics[0]
+    try:
+        return env.get_wrapper_attr("state_normalization")
+    except AttributeError:
+        return None
+
+
+def check_same_state_normalization(model: Any, env: Any) -> None:
+    """Raise if ``env`` normalises states unlike the env ``model`` was trained on.
+
+    The model's own record (:attr:`sb3_fog.FoG.state_normalization`) counts first; a stock SB3 model
+    is compared with its training env when it has one. A preset-normalised policy fed raw states
+    (or the reverse) acts on inputs it never saw, and its metrics would mean nothing.
+    """
+    if model is None:
+        return
+    if hasattr(model, "state_normalization"):
+        expected = model.state_normalization
+    else:
+        training_env = model.get_env() if hasattr(model, "get_env") else None
+        if training_env is None:
+            return
+        expected = state_normalization_of(training_env)
+    actual = state_normalization_of(env)
+    if actual != expected:
+        def describe(statistics: StateStatistics | None) -> str:
+            return "raw states" if statistics is None else f"states normalised with {statistics.dim}-dim fixed statistics"
+
+        raise ValueError(
+            f"the evaluation env feeds the policy {describe(actual)}, but the model was trained on {describe(expected)}: "
+            "build it with the training env's FoGWrapper(state_normalization=...)"
+        )
 
 
 def preset_statistics(env_id: str | None) -> StateStatistics:

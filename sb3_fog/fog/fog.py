@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -11,14 +12,15 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import SAC
+from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule, TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import polyak_update, update_learning_rate
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize, unwrap_vec_wrapper
 from torch.nn import functional as F
 
 from sb3_fog.buffers import SkillDictReplayBuffer, SkillDictReplayBufferSamples, SkillReplayBuffer, SkillReplayBufferSamples
-from sb3_fog.envs.statistics import StateStatistics
+from sb3_fog.envs.statistics import StateStatistics, state_normalization_of
 from sb3_fog.fog.policies import MetraMultiInputPolicy, MetraPolicy
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
@@ -41,17 +43,6 @@ def skill_space_of(env: VecEnv) -> SkillSpace:
     if any(space != skill_spaces[0] for space in skill_spaces):
         raise ValueError(f"all envs must share one skill space, got {skill_spaces}")
     return skill_spaces[0]
-
-
-def state_normalization_of(env: VecEnv) -> StateStatistics | None:
-    """The fixed state statistics a FoGWrapper-wrapped (vectorised) env normalises with, or ``None``."""
-    try:
-        statistics = env.get_attr("state_normalization")
-    except AttributeError:
-        return None
-    if any(entry != statistics[0] for entry in statistics):
-        raise ValueError("all envs must normalise their states with the same statistics")
-    return statistics[0]
 
 
 class FoG(SAC):
@@ -96,8 +87,9 @@ class FoG(SAC):
     :param tau: Polyak coefficient (METRA: 5e-3).
     :param gamma: discount (METRA: 0.99).
     :param train_freq: collect this much between trainings (METRA: 8 trajectories). With a VecEnv of
-        n envs SB3 only accepts steps: ``(episode_length, "step")`` collects n trajectories in
-        parallel (8 envs: METRA's epoch).
+        n envs, ``(k, "episode")`` becomes ``(ceil(k T / n), "step")`` for episodes of T steps (the
+        envs' time limit; an error names the fix when they have none): 8 envs of 200 steps collect
+        METRA's epoch as ``(200, "step")``.
     :param gradient_steps: gradient steps per training (METRA: 50 for states, 200 for pixels).
     :param ent_coef: entropy coefficient; ``"auto_0.01"`` learns it from 0.01 (METRA).
     :param target_entropy: ``"metra"`` for ``-dim(A)/2``, ``"auto"`` for SB3's ``-dim(A)``, or a float.
@@ -116,6 +108,8 @@ class FoG(SAC):
     :param terminal_on_timeout: store the last transition of a trajectory as terminal, no bootstrap
         (METRA's code); ``False`` treats time limits as SB3 does (bootstrap through them).
     :param replay_buffer_kwargs: extra arguments of :class:`sb3_fog.buffers.SkillReplayBuffer`.
+    :param action_noise: SB3's action noise, added to the policy's actions while collecting.
+    :param n_steps: must be 1: rewards are relabelled per transition, which n-step returns do not allow.
     Other parameters are SB3 ``SAC``'s.
     """
 
@@ -149,6 +143,8 @@ class FoG(SAC):
         terminal_on_timeout: bool = True,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
+        action_noise: ActionNoise | None = None,
+        n_steps: int = 1,
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         use_sde_at_warmup: bool = False,
@@ -160,6 +156,11 @@ class FoG(SAC):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
+        if n_steps != 1:
+            raise ValueError(
+                f"n_steps={n_steps}: FoG relabels every sampled transition's reward with the current phi, and an "
+                "n-step return would need the relabelled rewards of the n-1 transitions after it; use n_steps=1"
+            )
         buffer_kwargs = {"handle_timeout_termination": not terminal_on_timeout, **(replay_buffer_kwargs or {})}
         super().__init__(
             policy,
@@ -175,6 +176,8 @@ class FoG(SAC):
             replay_buffer_class=None,  # chosen in _setup_model: flat or pixel observations
             replay_buffer_kwargs=buffer_kwargs,
             optimize_memory_usage=optimize_memory_usage,
+            action_noise=action_noise,
+            n_steps=1,
             ent_coef=ent_coef,
             target_update_interval=target_update_interval,
             target_entropy=target_entropy,
@@ -197,6 +200,8 @@ class FoG(SAC):
         self.weighted_phi_objective = weighted_phi_objective
         self.sample_policy_at_warmup = sample_policy_at_warmup
         self.terminal_on_timeout = terminal_on_timeout
+        #: saved with the model, so that loading a file with another method's class is refused
+        self.algorithm_name = type(self).__name__
         self.phi: MetraPhi
         #: the fixed statistics the training env normalised states with (saved: evaluation reuses them)
         self.state_normalization: StateStatistics | None = None
@@ -208,6 +213,13 @@ class FoG(SAC):
 
     # ----------------------------------------------------------------------------------- set-up
     def _attach_env(self, env: VecEnv) -> SkillSpace:
+        vec_normalize = unwrap_vec_wrapper(env, VecNormalize)
+        if vec_normalize is not None and (vec_normalize.norm_obs or vec_normalize.norm_reward):  # type: ignore[attr-defined]
+            raise ValueError(
+                f"{type(self).__name__} does not train under VecNormalize: phi and the policy need fixed state "
+                "statistics (a running normaliser moves the states phi has embedded), and rewards are relabelled "
+                "with phi, not read from the env; use FoGWrapper(state_normalization='preset' or StateStatistics)"
+            )
         skills = skill_space_of(env)
         space = self.observation_space
         flat = isinstance(space, spaces.Box) and len(space.shape) == 1
@@ -220,6 +232,7 @@ class FoG(SAC):
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         super().set_env(env, force_reset=force_reset)
+        self._convert_train_freq()
         skills = self._attach_env(self.env)  # type: ignore[arg-type]
         if skills != self.skill_space:
             raise ValueError(f"the new env's skills {skills} differ from the model's {self.skill_space}")
@@ -250,9 +263,41 @@ class FoG(SAC):
             path, env=env, device=device, custom_objects=custom_objects, print_system_info=print_system_info,
             force_reset=force_reset, **kwargs,
         )
+        saved = model.__dict__.get("algorithm_name", cls.__name__)  # files saved before it was recorded: unknown
+        if saved != cls.__name__:
+            raise ValueError(f"{path} holds a {saved} model; load it with sb3_fog.{saved}.load, not {cls.__name__}.load")
         if env is not None:
             model._check_state_normalization()
         return model
+
+    def _convert_train_freq(self) -> None:
+        """SB3's conversion, and with several envs ``(k, "episode")`` as ``(ceil(k T / n), "step")``.
+
+        SB3 trains on episode counts with one env only; with n envs and episodes of T steps (the env's
+        time limit) this collects the same k trajectories per training, n at a time.
+        """
+        if not hasattr(self, "requested_train_freq"):  # a new model (a loaded one has it, or an older file's train_freq)
+            super()._convert_train_freq()
+            #: the train_freq as asked for (SB3's TrainFreq); with several envs, episodes become steps per env
+            self.requested_train_freq: TrainFreq = self.train_freq  # type: ignore[assignment]
+        train_freq = self.requested_train_freq
+        self.train_freq = train_freq
+        if train_freq.unit != TrainFrequencyUnit.EPISODE or self.n_envs == 1:
+            return
+        if self.env is None:  # loaded without an env: set_env converts for the env it gets
+            return
+        limits = self.env.get_attr("spec")
+        lengths = {getattr(spec, "max_episode_steps", None) for spec in limits}
+        if len(lengths) != 1 or None in lengths:
+            raise ValueError(
+                f"train_freq=({train_freq.frequency}, 'episode') counts episodes, which SB3 allows with one env only; with "
+                f"{self.n_envs} envs give steps per env, e.g. train_freq=(episode_length, 'step') for one trajectory "
+                "per env between trainings (the envs' time limits are unknown or differ, so it cannot be converted)"
+            )
+        steps = math.ceil(train_freq.frequency * lengths.pop() / self.n_envs)
+        if self.verbose:
+            print(f"{type(self).__name__}: train_freq ({train_freq.frequency}, 'episode') with {self.n_envs} envs -> ({steps}, 'step')")
+        self.train_freq = TrainFreq(steps, TrainFrequencyUnit.STEP)
 
     def _setup_model(self) -> None:
         if self.target_entropy == "metra":

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from copy import deepcopy
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import EnvSpec, WrapperSpec
 
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores.base import Score
-from sb3_fog.skills import SkillSpace, make_skill_space
+from sb3_fog.skills import DiscreteSkills, SkillSpace, make_skill_space
 from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.skill_reward import SkillReward
 from sb3_fog.wrappers.state_normalization import StateNormalization
@@ -36,7 +39,9 @@ class FoGWrapper(SkillReward):
         >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(alpha=0.0))
         >>> model = SAC("MlpPolicy", env, learning_starts=100).learn(200)
 
-    and with :class:`sb3_fog.FoG`, which relabels rewards itself (faithful METRA/FoG).
+    With several envs, or to save phi with the model, pass :class:`sb3_fog.PhiTrainingCallback` to
+    ``learn``: it trains one phi for all envs and makes it ``model.phi``. Alone, this wrapper trains
+    its own phi online. :class:`sb3_fog.FoG` relabels rewards itself (faithful METRA/FoG).
 
     ``info`` carries ``state`` (raw state), ``skill``, ``score``, ``task_reward`` and
     ``skill_reward``. :meth:`set_skill` fixes the skill for evaluation.
@@ -52,13 +57,15 @@ class FoGWrapper(SkillReward):
         :class:`sb3_fog.envs.pixel.StateWithFrames`: a frame classifier guiding a state policy).
     :param state_normalization: normalise the state part of the observation with fixed statistics,
         as METRA does: ``"preset"`` (the env id's entry of :data:`sb3_fog.envs.statistics.STATE_STATISTICS`),
-        a :class:`~sb3_fog.envs.statistics.StateStatistics`, or ``None`` (raw states). Scores and
+        a :class:`~sb3_fog.envs.statistics.StateStatistics` (or ``{"mean": [...], "std": [...]}``),
+        or ``None`` (raw states). Scores and
         metrics always read the raw state.
     :param skills: a ready skill space (overrides ``skill_dim`` and ``discrete``).
-    :param intrinsic_reward: compute FoG's reward. ``False``: the reward is 0 and phi is neither
-        trained nor read (its default is a tiny placeholder), for rollouts of a trained policy
-        (evaluation, videos, demonstrations) and for :class:`sb3_fog.FoG` / ``METRA``, which
-        relabel rewards with their own phi. Observations and ``info`` are the same either way.
+    :param intrinsic_reward: compute FoG's reward. ``False``: the env's own reward passes through and
+        phi is neither trained nor read (its default is a tiny placeholder), for rollouts of a trained
+        policy (evaluation, videos, demonstrations) and for :class:`sb3_fog.FoG` / ``METRA``, which
+        relabel rewards with their own phi (SB3's ``rollout/ep_rew_mean`` is then the env's return,
+        wherever SB3's ``Monitor`` sits). Observations and ``info`` are the same either way.
     :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
     :param train_phi: train phi online (the stock-SAC path); off without ``intrinsic_reward``.
     :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
@@ -82,7 +89,7 @@ class FoGWrapper(SkillReward):
         score: Score | None = None,
         score_every: int = 1,
         score_key: str | None = None,
-        state_normalization: str | StateStatistics | None = None,
+        state_normalization: str | StateStatistics | Mapping[str, Sequence[float]] | None = None,
         skills: SkillSpace | None = None,
         intrinsic_reward: bool = True,
         phi: MetraPhi | None = None,
@@ -101,6 +108,7 @@ class FoGWrapper(SkillReward):
         arguments = {name: value for name, value in locals().items() if name not in ("self", "env", "__class__")}
         gym.utils.RecordConstructorArgs.__init__(self, **arguments, _disable_deepcopy=True)
         skills = skills if skills is not None else make_skill_space(skill_dim, discrete)
+        self._given_env = env  # what env.spec builds on: the inner wrappers are FoGWrapper's own
         inner: gym.Env = env
         if score is not None:
             inner = StateScoring(inner, score, score_every, score_key=score_key)
@@ -124,6 +132,41 @@ class FoGWrapper(SkillReward):
         )
         self.score = score
         self.set_intrinsic_reward(intrinsic_reward)
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The given env's spec plus this wrapper alone: ``gym.make(env.spec)`` rebuilds the same stack.
+
+        The wrappers FoGWrapper stacks inside itself are left out (it builds them again). The kwargs
+        are JSON values where they can be (skills as ``skill_dim`` / ``discrete``, statistics as
+        ``{"mean", "std"}``; a shared ``phi`` is state, not construction, and is left out), so
+        ``env.spec.to_json()`` works unless a Python object such as a :class:`Score` is among them.
+        """
+        if self._cached_spec is not None:
+            return self._cached_spec
+        base = self._given_env.spec
+        if base is None:
+            return None
+        own = WrapperSpec(name=self.class_name(), entry_point=f"{self.__module__}:{type(self).__name__}", kwargs=self._spec_kwargs())
+        spec = deepcopy(base)
+        spec.additional_wrappers += (own,)
+        self._cached_spec = spec
+        return spec
+
+    def _spec_kwargs(self) -> dict[str, Any]:
+        kwargs = dict(self._saved_kwargs)
+        kwargs["phi"] = None
+        skills = kwargs["skills"]
+        if skills is not None:
+            discrete = isinstance(skills, DiscreteSkills)
+            if make_skill_space(skills.dim, discrete) == skills:
+                kwargs.update(skill_dim=skills.dim, discrete=discrete, skills=None)
+        statistics = kwargs["state_normalization"]
+        if isinstance(statistics, StateStatistics):
+            kwargs["state_normalization"] = {"mean": list(statistics.mean), "std": list(statistics.std)}
+        if isinstance(kwargs["phi_net_arch"], tuple):
+            kwargs["phi_net_arch"] = list(kwargs["phi_net_arch"])
+        return kwargs
 
     @property
     def state_normalization(self) -> StateStatistics | None:
@@ -150,9 +193,13 @@ class FoGWrapper(SkillReward):
         self.env.get_wrapper_attr("set_skill")(skill)
 
 
-def _statistics(env: gym.Env, state_normalization: str | StateStatistics) -> StateStatistics:
+def _statistics(env: gym.Env, state_normalization: str | StateStatistics | Mapping[str, Sequence[float]]) -> StateStatistics:
     if isinstance(state_normalization, StateStatistics):
         return state_normalization
+    if isinstance(state_normalization, Mapping):
+        if set(state_normalization) != {"mean", "std"}:
+            raise ValueError(f"state_normalization as a mapping needs exactly 'mean' and 'std', got {sorted(state_normalization)}")
+        return StateStatistics(tuple(map(float, state_normalization["mean"])), tuple(map(float, state_normalization["std"])))
     if state_normalization != "preset":
         raise ValueError(
             f"state_normalization must be 'preset', a StateStatistics or None, got {state_normalization!r}"

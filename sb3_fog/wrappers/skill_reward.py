@@ -48,6 +48,23 @@ class TransitionMemory:
         return self.states[index], self.next_states[index], self.reward_skills[index], self.scores[index]
 
 
+def phi_step(phi: MetraPhi, memory: TransitionMemory, batch_size: int, rng: np.random.Generator, weighted: bool) -> dict[str, float]:
+    """One phi/lambda step on a minibatch of ``memory``: FoG's re-weighted objective, or METRA's (``weighted=False``)."""
+    device = phi.log_lambda.device
+    states, next_states, reward_skills, scores = (th.as_tensor(part, device=device) for part in memory.sample(batch_size, rng))
+    return phi.update(states, next_states, reward_skills, weights=scores if weighted else None)
+
+
+def default_phi_buffer_size(state_shape: tuple[int, ...]) -> int:
+    """Transitions an online phi keeps: 100,000 states or 10,000 frames (~0.7 GB of 64x64x9 frames)."""
+    return 10_000 if len(state_shape) == 3 else 100_000
+
+
+def memory_dtype(state_shape: tuple[int, ...]) -> type:
+    """Frames are kept as uint8, states as float32."""
+    return np.uint8 if len(state_shape) == 3 else np.float32
+
+
 class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Returns FoG's reward ``f(s') * (phi(s') - phi(s))^T z`` (paper eq. 6) instead of the task's.
 
@@ -65,8 +82,10 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
     step uses phi as it is at that step; SAC then keeps that reward in its buffer (unlike
     :class:`sb3_fog.FoG`, which relabels every minibatch with the current phi).
 
-    :class:`sb3_fog.FoG` switches this wrapper off with :meth:`set_intrinsic_reward` (reward 0, no
-    phi work), because it relabels rewards itself.
+    :class:`sb3_fog.FoG` switches this wrapper off with :meth:`set_intrinsic_reward` (the env's own
+    reward passes through, no phi work), because it relabels rewards itself. With several envs, or to
+    save phi with a stock model, :class:`sb3_fog.PhiTrainingCallback` trains one phi for all envs
+    instead (:meth:`set_phi_training`, :meth:`set_phi`, :meth:`load_phi_state`).
 
     :param env: an env wrapped in ``SkillObservation`` (and optionally ``StateScoring``).
     :param phi: the phi to use (shareable between several envs).
@@ -109,32 +128,57 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.Wrapper.__init__(self, env)
         skills: SkillSpace = env.get_wrapper_attr("skill_space")
         state_shape: tuple[int, ...] = env.get_wrapper_attr("state_shape")
-        if phi.state_shape != state_shape or phi.skill_dim != skills.dim:
-            raise ValueError(
-                f"phi maps {phi.state_shape} -> {phi.skill_dim} dims, but the env has states of shape {state_shape} "
-                f"and {skills.dim}-dim skills"
-            )
-        pixels = len(state_shape) == 3
+        self._skills = skills
+        self._phi_state_shape = state_shape
+        self._check_phi(phi)
         if phi_buffer_size is None:
-            phi_buffer_size = 10_000 if pixels else 100_000
+            phi_buffer_size = default_phi_buffer_size(state_shape)
         self.phi = phi
         self.train_phi = train_phi
         self.phi_batch_size = phi_batch_size
+        self.phi_buffer_size = phi_buffer_size
         self.phi_learning_starts = max(phi_learning_starts, phi_batch_size)
         self.phi_gradient_steps = phi_gradient_steps
         self.weighted_phi_objective = weighted_phi_objective
-        self.memory = (
-            TransitionMemory(phi_buffer_size, state_shape, skills.dim, np.uint8 if pixels else np.float32) if train_phi else None
-        )
+        self.memory: TransitionMemory | None = None
         self.intrinsic_reward = True
         self.last_phi_stats: dict[str, float] = {}
-        self._skills = skills
         self._rng = np.random.default_rng(seed)
         self._state: np.ndarray | None = None
+        self.set_phi_training(train_phi)
+
+    def _check_phi(self, phi: MetraPhi) -> None:
+        if phi.state_shape != self._phi_state_shape or phi.skill_dim != self._skills.dim:
+            raise ValueError(
+                f"phi maps {phi.state_shape} -> {phi.skill_dim} dims, but the env has states of shape "
+                f"{self._phi_state_shape} and {self._skills.dim}-dim skills"
+            )
 
     def set_intrinsic_reward(self, enabled: bool) -> None:
-        """Compute FoG's reward here (``True``) or return 0 and leave phi alone (``False``)."""
+        """Compute FoG's reward here (``True``) or pass the env's own reward through and leave phi alone (``False``)."""
         self.intrinsic_reward = bool(enabled)
+
+    def set_phi_training(self, enabled: bool) -> None:
+        """Train phi online here (``True``) or only read it (``False``: phi is trained elsewhere, or frozen).
+
+        :class:`sb3_fog.PhiTrainingCallback` switches it off in every env and trains one phi for all.
+        """
+        self.train_phi = bool(enabled)
+        if self.train_phi and self.memory is None:
+            self.memory = TransitionMemory(
+                self.phi_buffer_size, self._phi_state_shape, self._skills.dim, memory_dtype(self._phi_state_shape)
+            )
+        elif not self.train_phi:
+            self.memory = None  # its transitions are no use to anyone else: free them
+
+    def set_phi(self, phi: MetraPhi) -> None:
+        """Compute the reward with ``phi`` from now on (an in-process env shares the object itself)."""
+        self._check_phi(phi)
+        self.phi = phi
+
+    def load_phi_state(self, state_dict: dict[str, Any]) -> None:
+        """Copy weights and lambda into this env's phi (how a subprocess env's copy is kept in step)."""
+        self.phi.load_state_dict(state_dict)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
         obs, info = self.env.reset(seed=seed, options=options)
@@ -152,7 +196,8 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         state, next_state = self._state, split_skill(obs, self._skills.dim)[0]
         self._state = next_state
         if not self.intrinsic_reward:
-            return obs, 0.0, terminated, truncated, info
+            # The env's own reward: what SB3's Monitor then logs as the episode return, wherever it sits.
+            return obs, task_reward, terminated, truncated, info
         reward_skill = self._skills.reward_vector(info["skill"])
         device = self._phi_device()
         with th.no_grad():
@@ -169,9 +214,5 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self.memory.add(state, next_state, reward_skill, score)
             if self.memory.size >= self.phi_learning_starts:
                 for _ in range(self.phi_gradient_steps):
-                    states, next_states, reward_skills, scores = (
-                        th.as_tensor(part, device=device) for part in self.memory.sample(self.phi_batch_size, self._rng)
-                    )
-                    weights = scores if self.weighted_phi_objective else None
-                    self.last_phi_stats = self.phi.update(states, next_states, reward_skills, weights=weights)
+                    self.last_phi_stats = phi_step(self.phi, self.memory, self.phi_batch_size, self._rng, self.weighted_phi_objective)
         return obs, score * skill_reward, terminated, truncated, info
