@@ -113,6 +113,8 @@ class MetraPhi(nn.Module):
         (LSD's 1-Lipschitz phi; METRA's code normalises the pixel encoder as well).
     :param xavier_init: initialise the MLP's weights xavier-uniform with zero biases, as METRA's
         code initialises phi; ``False`` keeps PyTorch's default initialisation.
+    :param fused_adam: phi's Adam as one fused kernel per step (faster; rounds differently from the
+        per-parameter loop in the last bits). lambda's one-number Adam is never fused.
     """
 
     def __init__(
@@ -128,6 +130,7 @@ class MetraPhi(nn.Module):
         use_dual: bool = True,
         spectral_normalization: bool = False,
         xavier_init: bool = True,
+        fused_adam: bool = True,
     ) -> None:
         super().__init__()
         # What __reduce__ rebuilds this phi from (its weights and optimiser states come after).
@@ -135,6 +138,7 @@ class MetraPhi(nn.Module):
             state_shape=state_shape, skill_dim=skill_dim, net_arch=tuple(net_arch), activation_fn=activation_fn,
             learning_rate=learning_rate, dual_learning_rate=dual_learning_rate, initial_lambda=initial_lambda,
             slack=slack, use_dual=use_dual, spectral_normalization=spectral_normalization, xavier_init=xavier_init,
+            fused_adam=fused_adam,
         )
         if initial_lambda <= 0:
             raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
@@ -161,7 +165,7 @@ class MetraPhi(nn.Module):
             for layer in [module for module in self.net.modules() if isinstance(module, (nn.Linear, nn.Conv2d))]:
                 spectral_norm(layer)
         self.log_lambda = nn.Parameter(th.tensor(math.log(initial_lambda), dtype=th.float32))
-        self.optimizer = th.optim.Adam(self.net.parameters(), lr=learning_rate)
+        self.optimizer = th.optim.Adam(self.net.parameters(), lr=learning_rate, fused=fused_adam)
         self.lambda_optimizer = th.optim.Adam([self.log_lambda], lr=dual_learning_rate or learning_rate)
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
@@ -203,12 +207,19 @@ class MetraPhi(nn.Module):
         return losses
 
     def update(
-        self, states: th.Tensor, next_states: th.Tensor, reward_skills: th.Tensor, weights: th.Tensor | None = None
-    ) -> dict[str, float]:
+        self,
+        states: th.Tensor,
+        next_states: th.Tensor,
+        reward_skills: th.Tensor,
+        weights: th.Tensor | None = None,
+        as_tensors: bool = False,
+    ) -> dict[str, Any]:
         """One phi step then one lambda step on a minibatch (METRA's order); returns statistics.
 
         :param weights: per-transition weights of the skill reward in phi's objective (FoG: the
             scores f(s')); ``None`` for METRA's unweighted objective.
+        :param as_tensors: return the statistics as detached 0-d tensors, not floats: no wait for
+            the device in every step (a training loop converts them once per ``train``).
         """
         losses = self.losses(states, next_states, reward_skills, weights)
         self.optimizer.zero_grad()
@@ -219,13 +230,14 @@ class MetraPhi(nn.Module):
             self.lambda_optimizer.zero_grad()
             losses.lambda_loss.backward()
             self.lambda_optimizer.step()
-        return {
-            "phi_loss": losses.phi_loss.item(),
-            "lambda_loss": losses.lambda_loss.item(),
-            "skill_reward": losses.skill_reward.mean().item(),
-            "penalty": losses.penalty.mean().item(),
-            "lambda": self.lambda_value,
+        stats = {
+            "phi_loss": losses.phi_loss.detach(),
+            "lambda_loss": losses.lambda_loss.detach(),
+            "skill_reward": losses.skill_reward.detach().mean(),
+            "penalty": losses.penalty.detach().mean(),
+            "lambda": self.log_lambda.detach().exp(),
         }
+        return stats if as_tensors else {key: value.item() for key, value in stats.items()}
 
 
 def _on_cpu(value: Any) -> Any:

@@ -187,9 +187,9 @@ def test_phi_step_gets_the_transitions_scores_as_weights(monkeypatch):
     seen = []
     update = model.phi.update
 
-    def spy(states, next_states, reward_skills, weights=None):
+    def spy(states, next_states, reward_skills, weights=None, as_tensors=False):
         seen.append(weights)
-        return update(states, next_states, reward_skills, weights=weights)
+        return update(states, next_states, reward_skills, weights=weights, as_tensors=as_tensors)
 
     monkeypatch.setattr(model.phi, "update", spy)
     model.train(gradient_steps=1, batch_size=64)

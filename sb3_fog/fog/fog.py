@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
@@ -15,7 +16,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule, TrainFreq, TrainFrequencyUnit
-from stable_baselines3.common.utils import polyak_update, update_learning_rate
+from stable_baselines3.common.utils import update_learning_rate
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, unwrap_vec_wrapper
 from torch.nn import functional as F
 
@@ -29,6 +30,32 @@ from sb3_fog.wrappers.skill_observation import split_skill
 Samples = SkillReplayBufferSamples | SkillDictReplayBufferSamples
 
 SelfFoG = TypeVar("SelfFoG", bound="FoG")
+
+
+def polyak_update_all(params: list[th.Tensor], target_params: list[th.Tensor], tau: float) -> None:
+    """SB3's ``polyak_update`` (``target = (1 - tau) target + tau param``, the same two operations, so the
+    same bits) as two multi-tensor calls instead of a Python loop over the tensors."""
+    if len(params) != len(target_params):
+        raise ValueError(f"{len(params)} parameters but {len(target_params)} targets")
+    if not params:
+        return
+    with th.no_grad():
+        targets = [target.data for target in target_params]
+        th._foreach_mul_(targets, 1 - tau)
+        th._foreach_add_(targets, [param.data for param in params], alpha=tau)
+
+
+@contextmanager
+def frozen(parameters: list[th.nn.Parameter]) -> Iterator[None]:
+    """Build the graph inside without gradients for ``parameters`` (their ``requires_grad`` is restored after)."""
+    flags = [parameter.requires_grad for parameter in parameters]
+    for parameter in parameters:
+        parameter.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for parameter, flag in zip(parameters, flags):
+            parameter.requires_grad_(flag)
 
 
 def skill_space_of(env: VecEnv) -> SkillSpace:
@@ -363,6 +390,12 @@ class FoG(SAC):
         return (scores * skill_rewards).unsqueeze(-1), scores
 
     # ---------------------------------------------------------------------------------- training
+    @property
+    def _critic_parameters(self) -> list[th.nn.Parameter]:
+        """The critics' own parameters (not a shared feature extractor's, which the actor trains)."""
+        actor_parameters = {id(parameter) for parameter in self.actor.parameters()}
+        return [parameter for parameter in self.critic.parameters() if id(parameter) not in actor_parameters]
+
     def train(self, gradient_steps: int, batch_size: int = 256) -> None:
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
@@ -385,7 +418,7 @@ class FoG(SAC):
 
             # 2. phi step on f(s') r_skill + lambda * penalty (appendix A, eq. dsd_fog_1), then lambda step (eq. 4)
             phi_weights = self.transition_scores(batch) if self.weighted_phi_objective else None
-            phi_stats = self.phi.update(states, next_states, reward_skills, weights=phi_weights)
+            phi_stats = self.phi.update(states, next_states, reward_skills, weights=phi_weights, as_tensors=True)
 
             # 3. relabel with the updated phi: r = f(s') (phi(s') - phi(s))^T z (eqs. 5-6)
             rewards, scores = self.relabel_rewards(batch)
@@ -405,10 +438,12 @@ class FoG(SAC):
             critic_loss.backward()  # type: ignore[union-attr]
             self.critic.optimizer.step()
 
-            # 5. actor step against the updated critics
+            # 5. actor step against the updated critics (their weights need no gradient here: the graph
+            # is built without them, which saves a third of the critics' backward pass)
             actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
             log_prob = log_prob.reshape(-1, 1)
-            q_pi = th.min(th.cat(self.critic(batch.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
+            with frozen(self._critic_parameters):
+                q_pi = th.min(th.cat(self.critic(batch.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
             actor_loss = (ent_coef * log_prob - q_pi).mean()
             self.actor.optimizer.zero_grad()
             actor_loss.backward()
@@ -420,19 +455,20 @@ class FoG(SAC):
                 self.ent_coef_optimizer.zero_grad()
                 ent_coef_loss.backward()
                 self.ent_coef_optimizer.step()
-                logs.setdefault("ent_coef_loss", []).append(ent_coef_loss.item())
+                logs.setdefault("ent_coef_loss", []).append(ent_coef_loss.detach())
 
             # 7. target critics
             if gradient_step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+                polyak_update_all(list(self.critic.parameters()), list(self.critic_target.parameters()), self.tau)
+                polyak_update_all(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
+            # Kept as tensors: one conversion per train() instead of a device wait in every step.
             step_logs = {
-                "actor_loss": actor_loss.item(),
-                "critic_loss": critic_loss.item(),  # type: ignore[union-attr]
-                "ent_coef": ent_coef.item(),
-                "reward": rewards.mean().item(),
-                "score": scores.mean().item(),
+                "actor_loss": actor_loss.detach(),
+                "critic_loss": critic_loss.detach(),  # type: ignore[union-attr]
+                "ent_coef": ent_coef.detach(),
+                "reward": rewards.detach().mean(),
+                "score": scores.detach().mean(),
                 **phi_stats,
             }
             for key, value in step_logs.items():
@@ -441,7 +477,7 @@ class FoG(SAC):
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         for key, values in logs.items():
-            self.logger.record(f"train/{key}", float(np.mean(values)))
+            self.logger.record(f"train/{key}", float(th.stack(values).double().mean()))
 
     # ------------------------------------------------------------------------------- save / load
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

@@ -15,6 +15,16 @@ from torch import nn
 from sb3_fog.networks import PixelSkillExtractor
 
 
+def fused_adam_kwargs(optimizer_class: type[th.optim.Optimizer], optimizer_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """Adam's kwargs with ``fused=True`` unless the caller chose: one kernel per step instead of a
+    loop over the parameters (a seventh of a 2 x 1024 gradient step on the CPU). It rounds in its
+    own order, so results differ from SB3's default Adam in the last bits; ``fused=False`` restores it."""
+    kwargs = dict(optimizer_kwargs or {})
+    if optimizer_class in (th.optim.Adam, th.optim.AdamW) and "foreach" not in kwargs:
+        kwargs.setdefault("fused", True)
+    return kwargs
+
+
 class MetraPolicy(SACPolicy):
     """SB3's ``SACPolicy`` with METRA's defaults and a separate actor activation.
 
@@ -23,6 +33,9 @@ class MetraPolicy(SACPolicy):
 
     :param actor_activation_fn: hidden activation of the actor (METRA: tanh); ``activation_fn`` is
         the critics'.
+    :param optimizer_class: the actor's and critics' optimiser (METRA: Adam).
+    :param optimizer_kwargs: its extra arguments; Adam gets ``fused=True`` unless they say otherwise
+        (:func:`fused_adam_kwargs`).
     Other parameters are those of ``SACPolicy``; ``net_arch`` defaults to ``[1024, 1024]``.
     """
 
@@ -34,6 +47,8 @@ class MetraPolicy(SACPolicy):
         net_arch: list[int] | dict[str, list[int]] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
         actor_activation_fn: type[nn.Module] = nn.Tanh,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
         **kwargs: Any,
     ) -> None:
         self.actor_activation_fn = actor_activation_fn
@@ -43,6 +58,8 @@ class MetraPolicy(SACPolicy):
             lr_schedule,
             net_arch=[1024, 1024] if net_arch is None else net_arch,
             activation_fn=activation_fn,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=fused_adam_kwargs(optimizer_class, optimizer_kwargs),
             **kwargs,
         )
 
@@ -55,6 +72,13 @@ class MetraPolicy(SACPolicy):
         data = super()._get_constructor_parameters()
         data["actor_activation_fn"] = self.actor_activation_fn
         return data
+
+    def set_training_mode(self, mode: bool) -> None:
+        # SB3's predict calls this on every collection step, and Module.train walks every submodule
+        # (~12% of a HalfCheetah collection); skip it when actor and critic are in that mode already.
+        if self.training == mode and self.actor.training == mode and self.critic.training == mode:
+            return
+        super().set_training_mode(mode)
 
 
 MlpPolicy = MetraPolicy

@@ -1,0 +1,125 @@
+"""Per-epoch wall and CPU time of sb3_fog's METRA (or FoG) on HalfCheetah at METRA's schedule.
+
+One epoch = one collection of 8 trajectories x 200 steps (``--n-envs 8``: the 8 stepped together,
+as the configs run; ``--n-envs 1``: one after the other) and one training of 50 gradient steps,
+batch 256; gradient steps start once 10,000 transitions are stored, as METRA's
+``sac_min_buffer_size``. 16-D continuous skills, states normalised with the preset statistics,
+networks ``--width`` x 2 for actor, critics and phi, one torch thread. Each epoch is one JSON line
+(``collect_s``, ``train_s`` wall; ``*_cpu_s`` CPU time of this process; the load average), then a
+summary line. ``--profile a:b`` writes cProfile statistics of collection and training in epochs
+a..b-1 beside the output.
+
+    python benchmarks/metra_epoch_timing.py --width 256 --epochs 20 --out timing.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym  # noqa: E402
+import torch as th  # noqa: E402
+from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
+
+from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402
+from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
+from sb3_fog.scores import halfcheetah_front_tip_upright  # noqa: E402
+
+EPISODE = 200
+TRAJECTORIES = 8
+
+
+def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int) -> METRA | FoG:
+    score = halfcheetah_front_tip_upright() if method == "fog" else None
+
+    def make() -> FoGWrapper:
+        return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=16, score=score, score_every=2, state_normalization="preset")
+
+    env = make_vec_env(make, n_envs=n_envs) if n_envs > 1 else make()
+    train_freq = (EPISODE * TRAJECTORIES // n_envs, "step") if n_envs > 1 else (TRAJECTORIES, "episode")
+    algorithm = FoG if method == "fog" else METRA
+    return algorithm(
+        "MlpPolicy", env, policy_kwargs={"net_arch": [width, width]}, phi_net_arch=(width, width),
+        learning_starts=learning_starts, train_freq=train_freq, seed=seed, device="cpu",
+    )
+
+
+class EpochTimer:
+    """Wraps a model's ``collect_rollouts`` and ``train`` (measurement only) and writes one line per epoch."""
+
+    def __init__(self, model: Any, out: Any, profile: tuple[int, int] | None, profile_prefix: Path) -> None:
+        self.model, self.out, self.profile, self.prefix = model, out, profile, profile_prefix
+        self.epoch = 0
+        self.record: dict[str, Any] = {}
+        self.profilers = {"collect": cProfile.Profile(), "train": cProfile.Profile()}
+        self._collect, self._train = model.collect_rollouts, model.train
+        model.collect_rollouts, model.train = self.collect_rollouts, self.train
+
+    def _timed(self, key: str, function: Any, *args: Any, **kwargs: Any) -> Any:
+        profiling = self.profile is not None and self.profile[0] <= self.epoch < self.profile[1]
+        if profiling:
+            self.profilers[key].enable()
+        wall, cpu = time.perf_counter(), time.process_time()
+        result = function(*args, **kwargs)
+        self.record[f"{key}_s"] = time.perf_counter() - wall
+        self.record[f"{key}_cpu_s"] = time.process_time() - cpu
+        if profiling:
+            self.profilers[key].disable()
+        return result
+
+    def collect_rollouts(self, *args: Any, **kwargs: Any) -> Any:
+        if self.record:  # the previous epoch had no training (warm-up)
+            self.flush()
+        return self._timed("collect", self._collect, *args, **kwargs)
+
+    def train(self, *args: Any, **kwargs: Any) -> Any:
+        result = self._timed("train", self._train, *args, **kwargs)
+        self.flush()
+        return result
+
+    def flush(self) -> None:
+        record = {"epoch": self.epoch, **self.record, "n_transitions": int(self.model.replay_buffer.size() * self.model.n_envs),
+                  "loadavg": os.getloadavg()[0]}
+        self.out.write(json.dumps(record) + "\n")
+        self.out.flush()
+        if self.profile is not None and self.epoch == self.profile[1] - 1:
+            for key, profiler in self.profilers.items():
+                profiler.dump_stats(f"{self.prefix}_{key}.pstats")
+        self.epoch += 1
+        self.record = {}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--method", choices=["metra", "fog"], default="metra")
+    parser.add_argument("--width", type=int, default=256)
+    parser.add_argument("--n-envs", type=int, default=8, choices=[1, 2, 4, 8])
+    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--learning-starts", type=int, default=10_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", default=None, help="a:b: cProfile collection and training in epochs a..b-1")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    model = build(args.method, args.width, args.n_envs, args.seed, args.learning_starts)
+    profile = tuple(int(part) for part in args.profile.split(":")) if args.profile else None
+    with open(args.out, "w") as out:
+        timer = EpochTimer(model, out, profile, args.out.with_suffix(""))  # type: ignore[arg-type]
+        model.learn(args.epochs * EPISODE * TRAJECTORIES)
+        if timer.record:
+            timer.flush()
+        summary = {"lambda": model.phi.lambda_value, "ent_coef": float(th.exp(model.log_ent_coef.detach())),
+                   "n_updates": model._n_updates}
+        out.write(json.dumps({"summary": summary}) + "\n")
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
