@@ -100,9 +100,10 @@ def named_region(name: str, layout: StateLayout) -> Region:
 
 
 def detect_algorithm(path: Path) -> str:
-    """The algorithm of a saved file: ``"lsd"`` (a spectrally normalised phi), ``"dodont"`` (an
-    instruction coefficient), ``"fog"`` (any other phi: FoG, METRA and METRA+ evaluate alike), else
-    ``"sac"`` (FR-SAC files load as SAC too; pass ``--algo fr_sac`` for its skill-free observation)."""
+    """The algorithm of a saved file: the class name it records (files of this version), else
+    ``"lsd"`` (a spectrally normalised phi), ``"dodont"`` (an instruction coefficient), ``"fog"`` (any
+    other phi: FoG, METRA and METRA+ evaluate alike), else ``"sac"`` (FR-SAC files load as SAC too;
+    pass ``--algo fr_sac`` for its skill-free observation)."""
     try:
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
@@ -112,6 +113,9 @@ def detect_algorithm(path: Path) -> str:
             data = json.loads(archive.read("data")) if "data" in names else {}
     except zipfile.BadZipFile as error:
         raise ValueError(f"{path} is not a saved SB3 model (not a zip file)") from error
+    saved = {cls.__name__: name for name, cls in ALGORITHMS.items()}.get(data.get("algorithm_name"))
+    if saved is not None:
+        return saved
     if any("parametrizations" in key for key in phi_state):
         return "lsd"
     return "dodont" if "instruction_coefficient" in data else "fog"

@@ -52,3 +52,41 @@ def test_layouts():
     assert LAYOUTS["sb3_fog/Ant-v0"].position_dims == (0, 1)
     with pytest.raises(KeyError, match="no state layout"):
         layout_of(gym.make("Pendulum-v1"))
+
+
+def test_halfcheetah_model_and_rollout_equal_gymnasiums_without_the_mass_warning(capfd):
+    import mujoco
+    from gymnasium.envs.mujoco import half_cheetah_v5
+
+    from sb3_fog.envs.total_mass import load_model
+
+    path = half_cheetah_v5.__file__.rsplit("/", 1)[0] + "/assets/half_cheetah.xml"
+    ours = load_model(path)
+    assert "settotalmass" not in capfd.readouterr().err  # compiled without the deprecated attribute
+    reference = mujoco.MjModel.from_xml_path(path)
+    arrays = [name for name in dir(reference) if not name.startswith("_") and isinstance(getattr(reference, name), np.ndarray)]
+    assert len(arrays) > 50 and all(np.array_equal(getattr(ours, name), getattr(reference, name)) for name in arrays)
+
+    env = gym.make("sb3_fog/HalfCheetah-v0")
+    capfd.readouterr()
+    gymnasium_env = gym.make("HalfCheetah-v5", exclude_current_positions_from_observation=False)
+    rng = np.random.default_rng(0)
+    obs_a, _ = env.reset(seed=3)
+    obs_b, _ = gymnasium_env.reset(seed=3)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    for _ in range(200):
+        action = rng.uniform(-1, 1, 6).astype(np.float32)
+        obs_a, reward_a, *_ = env.step(action)
+        obs_b, reward_b, *_ = gymnasium_env.step(action)
+        np.testing.assert_array_equal(obs_a, obs_b)
+        assert reward_a == reward_b
+
+
+def test_a_model_that_names_files_is_compiled_from_its_path(tmp_path):
+    from sb3_fog.envs.total_mass import load_model
+
+    (tmp_path / "part.xml").write_text('<mujocoinclude><geom size=".1" type="sphere"/></mujocoinclude>')
+    (tmp_path / "main.xml").write_text(
+        '<mujoco><compiler settotalmass="2"/><worldbody><body><freejoint/><include file="part.xml"/></body></worldbody></mujoco>'
+    )
+    assert load_model(tmp_path / "main.xml").body_mass.sum() == pytest.approx(2.0)

@@ -87,3 +87,15 @@ def test_named_regions():
     assert region(np.array([[0.5, 0.5], [0.5, -0.5]])).tolist() == [True, False]
     with pytest.raises(ValueError, match="unknown region"):
         named_region("up", LAYOUTS["sb3_fog/Ant-v0"])
+
+
+def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
+    import gymnasium as gym
+    from conftest import tiny_fog
+
+    from sb3_fog import METRA, FoGWrapper
+    from sb3_fog.evaluate import detect_algorithm, load_model
+
+    tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), algorithm=METRA).save(tmp_path / "metra.zip")
+    assert detect_algorithm(tmp_path / "metra.zip") == "metra"
+    assert type(load_model(tmp_path / "metra.zip")) is METRA

@@ -14,10 +14,24 @@ id                         obs dims  what
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import gymnasium as gym
 
+from sb3_fog.envs.kitchen import (
+    KITCHEN_ID,
+    KITCHEN_LAYOUTS,
+    KITCHEN_TASKS,
+    PIXEL_KITCHEN_ID,
+    register_kitchen_envs,
+)
+from sb3_fog.envs.layout import StateLayout
+from sb3_fog.envs.pixel import (
+    PIXEL_CHEETAH_ID,
+    PIXEL_HUMANOID_ID,
+    PIXEL_LAYOUTS,
+    PIXEL_PUPPET_ID,
+    PIXEL_QUADRUPED_ID,
+    register_pixel_envs,
+)
 from sb3_fog.envs.point import PointNavEnv
 
 HALFCHEETAH_ID = "sb3_fog/HalfCheetah-v0"
@@ -25,28 +39,12 @@ ANT_ID = "sb3_fog/Ant-v0"
 POINT_ID = "sb3_fog/PointNav-v0"
 
 
-@dataclass(frozen=True)
-class StateLayout:
-    """Where the metrics find position and pitch: indices into ``info[state_key]``.
-
-    :param position_dims: the coordinates whose 1x1 cells count for coverage (x, or x and y).
-    :param pitch_dim: the root pitch angle for the flip metric, or ``None`` if the body cannot flip.
-    :param state_key: the info key of the state to read: ``"state"`` (the raw observation, for state
-        envs) or e.g. ``"true_state"`` (pixel envs, whose observation is frames).
-    :param counts_tasks: the env reports ``info["tasks_achieved"]`` (Franka Kitchen): evaluation then
-        gives the task coverage, the number of distinct tasks any skill achieves.
-    """
-
-    position_dims: tuple[int, ...]
-    pitch_dim: int | None = None
-    state_key: str = "state"
-    counts_tasks: bool = False
-
-
 LAYOUTS: dict[str, StateLayout] = {
     HALFCHEETAH_ID: StateLayout(position_dims=(0,), pitch_dim=2),
     ANT_ID: StateLayout(position_dims=(0, 1)),
     POINT_ID: StateLayout(position_dims=(0, 1)),
+    **PIXEL_LAYOUTS,
+    **KITCHEN_LAYOUTS,
 }
 
 
@@ -68,7 +66,7 @@ def register_envs() -> None:
         return
     gym.register(
         id=HALFCHEETAH_ID,
-        entry_point="gymnasium.envs.mujoco.half_cheetah_v5:HalfCheetahEnv",
+        entry_point="sb3_fog.envs.total_mass:HalfCheetahEnv",  # v5, without MuJoCo 4's settotalmass warning
         max_episode_steps=200,
         kwargs={"exclude_current_positions_from_observation": False},
     )
@@ -86,32 +84,27 @@ def register_envs() -> None:
 
 
 register_envs()
-
-__all__ = ["ANT_ID", "HALFCHEETAH_ID", "LAYOUTS", "POINT_ID", "PointNavEnv", "StateLayout", "layout_of", "register_envs"]
-
-# The pixel envs import StateLayout from here: register them after it exists.
-from sb3_fog.envs.pixel import (  # noqa: E402
-    PIXEL_CHEETAH_ID,
-    PIXEL_HUMANOID_ID,
-    PIXEL_LAYOUTS,
-    PIXEL_PUPPET_ID,
-    PIXEL_QUADRUPED_ID,
-    register_pixel_envs,
-)
-
-LAYOUTS.update(PIXEL_LAYOUTS)
 register_pixel_envs()
-__all__ += ["PIXEL_CHEETAH_ID", "PIXEL_HUMANOID_ID", "PIXEL_PUPPET_ID", "PIXEL_QUADRUPED_ID", "register_pixel_envs"]
-
 # Franka Kitchen (gymnasium-robotics); registering imports neither mujoco nor gymnasium-robotics.
-from sb3_fog.envs.kitchen import (  # noqa: E402
-    KITCHEN_ID,
-    KITCHEN_TASKS,
-    PIXEL_KITCHEN_ID,
-    kitchen_layouts,
-    register_kitchen_envs,
-)
-
-LAYOUTS.update(kitchen_layouts())
 register_kitchen_envs()
-__all__ += ["KITCHEN_ID", "KITCHEN_TASKS", "PIXEL_KITCHEN_ID", "register_kitchen_envs"]
+
+__all__ = [
+    "ANT_ID",
+    "HALFCHEETAH_ID",
+    "KITCHEN_ID",
+    "KITCHEN_TASKS",
+    "LAYOUTS",
+    "PIXEL_CHEETAH_ID",
+    "PIXEL_HUMANOID_ID",
+    "PIXEL_KITCHEN_ID",
+    "PIXEL_PUPPET_ID",
+    "PIXEL_QUADRUPED_ID",
+    "POINT_ID",
+    "PointNavEnv",
+    "StateLayout",
+    "layout_of",
+    "register_envs",
+    "register_kitchen_envs",
+    "register_pixel_envs",
+]
+

@@ -65,6 +65,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces, utils
 
+from sb3_fog.envs.layout import StateLayout
 from sb3_fog.envs.pixel.envs import FrameStack
 from sb3_fog.envs.rendering import RenderingBackendError, import_mujoco, make_fast_renderer
 
@@ -72,8 +73,6 @@ if TYPE_CHECKING:
     from types import ModuleType
 
     import mujoco
-
-    from sb3_fog.envs import StateLayout
 
 KITCHEN_ID = "sb3_fog/Kitchen-v0"
 PIXEL_KITCHEN_ID = "sb3_fog/PixelKitchen-v0"
@@ -596,26 +595,19 @@ def register_kitchen_envs() -> None:
 
 def kitchen_layouts() -> dict[str, StateLayout]:
     """:class:`sb3_fog.envs.StateLayout` of both kitchen ids: the end effector's x and y in ``info["true_state"]``."""
-    from sb3_fog.envs import StateLayout  # here, not at the top: sb3_fog.envs imports this module
-
     return {
         env_id: StateLayout(position_dims=(0, 1), state_key="true_state", counts_tasks=True) for env_id in _KITCHEN_ENVS
     }
 
 
-def __getattr__(name: str) -> Any:
-    # KITCHEN_LAYOUTS is built on first access, so that importing this module from sb3_fog.envs, before
-    # StateLayout exists there, cannot fail.
-    if name == "KITCHEN_LAYOUTS":
-        return kitchen_layouts()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+KITCHEN_LAYOUTS: dict[str, StateLayout] = kitchen_layouts()
 
 
 __all__ = [
     "END_EFFECTOR_SITE",
     "KITCHEN_EPISODE_STEPS",
     "KITCHEN_ID",
-    "KITCHEN_LAYOUTS",  # noqa: F822 (module __getattr__ builds it on first access)
+    "KITCHEN_LAYOUTS",
     "KITCHEN_TASKS",
     "KITCHEN_VIEW",
     "PIXEL_KITCHEN_ID",

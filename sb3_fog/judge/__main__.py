@@ -39,12 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    from sb3_fog.fog import FoG
+    from sb3_fog.evaluate import load_model  # the class each file was saved with (FoG, METRA, ...)
 
     names = [name for name, _ in args.model]
     if len(names) != 2 or len(set(names)) != 2:
         parser.error(f"give --model NAME PATH twice, with two different names (got {names})")
-    models = {name: FoG.load(path, device="cpu") for name, path in args.model}
+    models = {name: load_model(path) for name, path in args.model}
     study = export_questionnaire(models, args.env, args.out, args.intention, args.pairs, seed=args.seed)
     print(f"wrote {study.page} ({len(study.pairs)} pairs); serve it with: {PROG} serve {args.out}")
 

@@ -29,10 +29,9 @@ Example::
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
-
 import gymnasium as gym
 
+from sb3_fog.envs.layout import StateLayout
 from sb3_fog.envs.pixel.envs import (
     FrameStack,
     PixelCheetahEnv,
@@ -51,9 +50,6 @@ from sb3_fog.envs.pixel.floors import (
 )
 from sb3_fog.envs.pixel.models import PuppetString, TrackingCamera
 from sb3_fog.envs.pixel.state_with_frames import StateWithFrames
-
-if TYPE_CHECKING:
-    from sb3_fog.envs import StateLayout
 
 PIXEL_CHEETAH_ID = "sb3_fog/PixelCheetah-v0"
 PIXEL_QUADRUPED_ID = "sb3_fog/PixelQuadruped-v0"
@@ -97,8 +93,6 @@ def register_pixel_envs() -> None:
 
 def pixel_layouts() -> dict[str, StateLayout]:
     """:class:`sb3_fog.envs.StateLayout` of each pixel env id, indexing ``info["true_state"]``."""
-    from sb3_fog.envs import StateLayout  # here, not at the top: sb3_fog.envs imports this package
-
     layouts = {
         env_id: StateLayout(position_dims=dims, pitch_dim=pitch, state_key="true_state")
         for env_id, (dims, pitch) in PIXEL_LAYOUT_DIMS.items()
@@ -107,12 +101,7 @@ def pixel_layouts() -> dict[str, StateLayout]:
     return layouts
 
 
-def __getattr__(name: str) -> Any:
-    # PIXEL_LAYOUTS is built on first access, so that importing this package from sb3_fog.envs, before
-    # StateLayout exists there, cannot fail.
-    if name == "PIXEL_LAYOUTS":
-        return pixel_layouts()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+PIXEL_LAYOUTS: dict[str, StateLayout] = pixel_layouts()
 
 
 __all__ = [

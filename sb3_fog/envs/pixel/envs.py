@@ -282,7 +282,7 @@ class PixelCheetahEnv(PixelMujocoEnv):
     state_keys = ("x_position", "z_position", "pitch")
 
     def _make_base(self, xml_file: str, **kwargs: Any) -> MujocoEnv:
-        from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
+        from sb3_fog.envs.total_mass import HalfCheetahEnv
 
         return HalfCheetahEnv(xml_file=xml_file, **kwargs)
 
