@@ -113,3 +113,35 @@ def test_training_logs_the_means_of_the_steps():
     model.learn(300)
     values = model.logger.name_to_value
     assert isinstance(values["train/actor_loss"], float) and values["train/lambda"] == pytest.approx(model.phi.lambda_value, rel=1e-3)
+
+
+def test_bf16_layers_keep_the_state_dict_and_approximate_fp32(monkeypatch):
+    from sb3_fog.fog import policies
+
+    monkeypatch.setattr(policies, "cpu_has_bf16", lambda: True)  # the wrapper runs anywhere; speed needs the CPU
+    plain = point_model(policy_kwargs={"net_arch": [64, 64]})
+    fast = point_model(policy_kwargs={"net_arch": [64, 64], "bf16_matmuls": True})
+    assert isinstance(fast.actor.latent_pi, policies.AutocastSequential)
+    assert all(isinstance(q, policies.AutocastSequential) for q in fast.critic.q_networks)
+    assert fast.critic.qf0 is fast.critic.q_networks[0] and fast.critic_target.qf1 is fast.critic_target.q_networks[1]
+    assert plain.policy.state_dict().keys() == fast.policy.state_dict().keys()
+    fast.policy.load_state_dict(plain.policy.state_dict())
+    obs = th.randn(32, plain.observation_space.shape[0], generator=th.Generator().manual_seed(0))
+    actions = th.rand(32, 2) * 2 - 1
+    q_plain, q_fast = plain.critic(obs, actions)[0], fast.critic(obs, actions)[0]
+    assert q_fast.dtype == th.float32
+    th.testing.assert_close(q_fast, q_plain, rtol=0.05, atol=0.02)
+    mean_plain = plain.actor(obs, deterministic=True)
+    mean_fast = fast.actor(obs, deterministic=True)
+    th.testing.assert_close(mean_fast, mean_plain, rtol=0.05, atol=0.02)
+    assert fast.policy._get_constructor_parameters()["bf16_matmuls"] is True
+    fast.learn(150)  # trains end to end
+
+
+def test_bf16_is_refused_without_the_instructions(monkeypatch):
+    from sb3_fog.fog import policies
+
+    monkeypatch.setattr(policies, "cpu_has_bf16", lambda: False)
+    monkeypatch.setattr(th.cuda, "is_available", lambda: False)
+    with pytest.raises(ValueError, match="bf16 instructions"):
+        point_model(policy_kwargs={"net_arch": [16], "bf16_matmuls": True})

@@ -25,6 +25,29 @@ def fused_adam_kwargs(optimizer_class: type[th.optim.Optimizer], optimizer_kwarg
     return kwargs
 
 
+def cpu_has_bf16() -> bool:
+    """Whether this CPU has bf16 matrix instructions (AVX512-BF16 or AMX-BF16; read from /proc/cpuinfo)."""
+    try:
+        with open("/proc/cpuinfo") as cpuinfo:
+            flags = cpuinfo.read()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+class AutocastSequential(nn.Sequential):
+    """An ``nn.Sequential`` whose layers run under bf16 autocast; its output is float32 again.
+
+    The same children and state-dict keys as the plain ``nn.Sequential`` it replaces, so models with
+    and without it load each other's weights.
+    """
+
+    def forward(self, inputs: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        with th.autocast(device_type=inputs.device.type, dtype=th.bfloat16):
+            outputs = super().forward(inputs)
+        return outputs.float()
+
+
 class MetraPolicy(SACPolicy):
     """SB3's ``SACPolicy`` with METRA's defaults and a separate actor activation.
 
@@ -36,6 +59,11 @@ class MetraPolicy(SACPolicy):
     :param optimizer_class: the actor's and critics' optimiser (METRA: Adam).
     :param optimizer_kwargs: its extra arguments; Adam gets ``fused=True`` unless they say otherwise
         (:func:`fused_adam_kwargs`).
+    :param bf16_matmuls: run the actor's hidden layers and the Q networks under bf16 autocast
+        (:class:`AutocastSequential`; phi, the action head and every loss stay float32). Experimental:
+        on a CPU with AMX-BF16 a 2 x 1024 MLP's forward and backward took a quarter to a third of the
+        fp32 time, but no learning check has compared it with fp32 yet. Refused on a CPU without
+        bf16 instructions (:func:`cpu_has_bf16`), where it would be slower.
     Other parameters are those of ``SACPolicy``; ``net_arch`` defaults to ``[1024, 1024]``.
     """
 
@@ -49,9 +77,13 @@ class MetraPolicy(SACPolicy):
         actor_activation_fn: type[nn.Module] = nn.Tanh,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
+        bf16_matmuls: bool = False,
         **kwargs: Any,
     ) -> None:
+        if bf16_matmuls and not (cpu_has_bf16() or th.cuda.is_available()):
+            raise ValueError("bf16_matmuls=True needs a GPU or a CPU with bf16 instructions (AVX512-BF16 / AMX-BF16); this one has none")
         self.actor_activation_fn = actor_activation_fn
+        self.bf16_matmuls = bf16_matmuls
         super().__init__(
             observation_space,
             action_space,
@@ -66,11 +98,21 @@ class MetraPolicy(SACPolicy):
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
         actor_kwargs["activation_fn"] = self.actor_activation_fn
-        return Actor(**actor_kwargs).to(self.device)
+        actor = Actor(**actor_kwargs)
+        if self.bf16_matmuls:
+            actor.latent_pi = AutocastSequential(*actor.latent_pi)  # the hidden layers; mu and log std stay fp32
+        return actor.to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> ContinuousCritic:
+        critic = super().make_critic(features_extractor)
+        if self.bf16_matmuls:
+            use_bf16_q_networks(critic)
+        return critic
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data["actor_activation_fn"] = self.actor_activation_fn
+        data["bf16_matmuls"] = self.bf16_matmuls
         return data
 
     def set_training_mode(self, mode: bool) -> None:
@@ -82,6 +124,14 @@ class MetraPolicy(SACPolicy):
 
 
 MlpPolicy = MetraPolicy
+
+
+def use_bf16_q_networks(critic: ContinuousCritic) -> None:
+    """Run every Q network of ``critic`` under bf16 autocast (same modules and state-dict keys)."""
+    for index, q_net in enumerate(critic.q_networks):
+        wrapped = AutocastSequential(*q_net)
+        critic.q_networks[index] = wrapped
+        setattr(critic, f"qf{index}", wrapped)  # SB3 registers each Q as qf0, qf1, ...
 
 
 class SeparateEncoderCritic(ContinuousCritic):
@@ -145,7 +195,10 @@ class MetraMultiInputPolicy(MetraPolicy):
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> SeparateEncoderCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
         extra = [self.make_features_extractor() for _ in range(critic_kwargs["n_critics"] - 1)]
-        return SeparateEncoderCritic(extra_extractors=extra, **critic_kwargs).to(self.device)
+        critic = SeparateEncoderCritic(extra_extractors=extra, **critic_kwargs)
+        if self.bf16_matmuls:
+            use_bf16_q_networks(critic)
+        return critic.to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
