@@ -30,73 +30,28 @@ import io
 import json
 import sys
 import zipfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch as th
-from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_fog.cli_errors import reported_errors
-from sb3_fog.dodont import DoDont
-from sb3_fog.envs import StateLayout, layout_of
+from sb3_fog.envs import layout_of
 from sb3_fog.envs.rendering import make_env
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
-from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
-from sb3_fog.lsd import LSD
-from sb3_fog.metra import METRA
-from sb3_fog.metrics import Region
 from sb3_fog.plotting import plot_skill_trajectories
-from sb3_fog.scores import Score, ant_north, halfcheetah_front_tip_upright, halfcheetah_not_flipped, point_north
+from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS, named_region
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
 
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
-    "fog": FoG,
-    "metra": METRA,
-    "lsd": LSD,
-    "dodont": DoDont,
-    "fr_sac": FRSAC,
-    "sac": SAC,
-}
-
-# Regions of the plane as predicates on cell centres, and the highest position dim each one reads.
-REGIONS: dict[str, tuple[int, Region]] = {
-    "north": (1, lambda cells: cells[:, 1] > 0.0),
-    "south": (1, lambda cells: cells[:, 1] < 0.0),
-    "east": (0, lambda cells: cells[:, 0] > 0.0),
-    "west": (0, lambda cells: cells[:, 0] < 0.0),
-    # the pixel quadruped's pink-purple (hazardous) floor quadrant is x < 0, y < 0
-    "not_bottom_left": (1, lambda cells: ~((cells[:, 0] < 0.0) & (cells[:, 1] < 0.0))),
-}
-
-# The ready state scores (alpha = 0), for a meaningful mean score.
-SCORES: dict[str, Callable[[], Score]] = {
-    "halfcheetah_front_tip_upright": halfcheetah_front_tip_upright,
-    "halfcheetah_not_flipped": halfcheetah_not_flipped,
-    "ant_north": ant_north,
-    "point_north": point_north,
-}
-
-
-def named_region(name: str, layout: StateLayout) -> Region:
-    """The region ``name`` (north: y > 0, south: y < 0, east: x > 0, west: x < 0, not_bottom_left:
-    not both x < 0 and y < 0) for ``layout``.
-
-    :raises ValueError: for an unknown name, or north / south on 1-D positions (HalfCheetah).
-    """
-    if name not in REGIONS:
-        raise ValueError(f"unknown region {name!r}; choose one of {sorted(REGIONS)}")
-    dim, region = REGIONS[name]
-    if dim >= len(layout.position_dims):
-        raise ValueError(f"region {name!r} needs a y coordinate; this env's positions are 1-D (x only)")
-    return region
+#: The ready scores the CLI offers for the mean score (the registry's, with alpha = 0).
+SCORES = READY_SCORES
 
 
 def detect_algorithm(path: Path) -> str:

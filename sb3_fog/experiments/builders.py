@@ -13,10 +13,10 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from sb3_fog.envs import LAYOUTS
-from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.config import ExperimentConfig
 from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, torch_module_class
 from sb3_fog.metrics import Region
+from sb3_fog.registry import named_region
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation

@@ -27,7 +27,6 @@ from pathlib import Path
 import yaml
 
 from sb3_fog.cli_errors import reported_errors
-from sb3_fog.evaluate import ALGORITHMS, REGIONS, SCORES
 from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.checkpoints import CheckpointError
@@ -39,6 +38,7 @@ from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps
+from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS
 
 EXIT_USAGE = 2
 EXIT_FAILED_RUNS = 1
@@ -136,7 +136,7 @@ def _eval(argv: list[str]) -> int:
         # A model in a run folder: fill in what its config knows and the user left out.
         config = config_from_dict(yaml.safe_load(run_config.read_text(encoding="utf-8")), validate=False)
         extra = {"--env": config.env.id, "--out": str(Path(model).parent / "evaluation")}
-        if config.score is not None and config.score.name in SCORES:
+        if config.score is not None and config.score.name in READY_SCORES:
             extra["--score"] = config.score.name
         if config.eval.region in REGIONS:
             extra["--region"] = str(config.eval.region)

@@ -15,24 +15,16 @@ from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from sb3_fog.dodont import DoDont, make_instruction_score
-from sb3_fog.evaluate import REGIONS as EVALUATE_REGIONS
+from sb3_fog.dodont import make_instruction_score
 from sb3_fog.experiments.config import ConfigError, ScoreConfig
-from sb3_fog.fog import FoG
-from sb3_fog.fr_sac import FRSAC
-from sb3_fog.lsd import LSD
-from sb3_fog.metra import METRA
+from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS
 from sb3_fog.scores import (
     CLIPScore,
     NoisyScore,
     Score,
-    ant_north,
-    halfcheetah_front_tip_upright,
-    halfcheetah_not_flipped,
     halfcheetah_run_minus_flip,
     pixel_cheetah_left_floor,
     pixel_cheetah_right_floor,
-    point_north,
 )
 from sb3_fog.scores.clip import PRECISIONS
 from sb3_fog.scores.image_text import MODES, as_intentions
@@ -45,13 +37,13 @@ from sb3_fog.scores.image_text import MODES, as_intentions
 #: same algorithm with a network trained on demonstrations relabelled by a foundation-model score,
 #: named apart so that sweeps and reports keep the two methods apart.
 METHODS: dict[str, type[BaseAlgorithm]] = {
-    "fog": FoG,
-    "metra": METRA,
-    "metra_plus": FoG,
-    "lsd": LSD,
-    "dodont": DoDont,
-    "dodont_plus": DoDont,
-    "fr_sac": FRSAC,
+    "fog": ALGORITHMS["fog"],
+    "metra": ALGORITHMS["metra"],
+    "metra_plus": ALGORITHMS["fog"],
+    "lsd": ALGORITHMS["lsd"],
+    "dodont": ALGORITHMS["dodont"],
+    "dodont_plus": ALGORITHMS["dodont"],
+    "fr_sac": ALGORITHMS["fr_sac"],
 }
 
 #: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
@@ -239,12 +231,8 @@ class ScoreEntry:
 
 
 SCORES: dict[str, ScoreEntry] = {
-    # the paper's LLM-written function: |front-tip angle| <= 1.57 (a roll stays undesirable)
-    "halfcheetah_front_tip_upright": ScoreEntry(halfcheetah_front_tip_upright, halfcheetah_front_tip_upright),
-    # its cosine variant: cos(pitch) >= 0 (a full roll gets the reward back)
-    "halfcheetah_not_flipped": ScoreEntry(halfcheetah_not_flipped, halfcheetah_not_flipped),
-    "ant_north": ScoreEntry(ant_north, ant_north),
-    "point_north": ScoreEntry(point_north, point_north),
+    # the ready state scores of sb3_fog.registry
+    **{name: ScoreEntry(factory, factory) for name, factory in READY_SCORES.items()},
     # METRA+'s hand-written reward on HalfCheetah, (r_run - r_flip) rescaled to [0, 1]
     "halfcheetah_run_minus_flip": ScoreEntry(halfcheetah_run_minus_flip, halfcheetah_run_minus_flip),
     # DoDont's frozen instruction network, from python -m sb3_fog.dodont train
@@ -288,5 +276,5 @@ def build_score(config: Any, seed: int | None = None) -> Score | None:
 
 
 # ---------------------------------------------------------------------------------------- regions
-REGION_NAMES: tuple[str, ...] = tuple(sorted(EVALUATE_REGIONS))
+REGION_NAMES: tuple[str, ...] = tuple(sorted(REGIONS))
 

@@ -17,7 +17,6 @@ import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS
 from sb3_fog.envs.rendering import gl_errors_as_backend_errors
 from sb3_fog.envs.statistics import STATE_STATISTICS
-from sb3_fog.evaluate import named_region
 from sb3_fog.experiments.algo_checks import check_algorithm
 from sb3_fog.experiments.config import (
     ConfigError,
@@ -40,6 +39,7 @@ from sb3_fog.experiments.registry import (
     score_uses,
     signature_parameters,
 )
+from sb3_fog.registry import named_region
 from sb3_fog.wrappers import FoGWrapper
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
