@@ -168,6 +168,16 @@ def _wait_for(predicate, seconds: float) -> bool:
     return False
 
 
+def _where(pid: int) -> str:
+    """What a process is doing, for a failure message: its state and the kernel function it waits in."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        wchan = Path(f"/proc/{pid}/wchan").read_text().strip() or "-"
+    except OSError:
+        return f"driver {pid} gone"
+    return f"driver {pid} state {state}, waiting in {wchan}"
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -192,7 +202,8 @@ def test_sweep_workers_die_with_their_driver(tmp_path, how):
         worker = int((run / LOCK_FILE).read_text())
         assert worker != driver.pid and _alive(worker)
         driver.send_signal(how)  # the driver only, not its process group
-        assert _wait_for(lambda: not _alive(worker), 30), "the worker outlived its driver"
+        # 60 s: once, on a host loaded with two training runs beside the suite, 30 s were not enough
+        assert _wait_for(lambda: not _alive(worker), 60), f"the worker outlived its driver ({_where(driver.pid)})"
         # a rerun may train the folder now (the lock goes with the last of the worker's threads)
         assert _wait_for(lambda: not is_locked(run), 10)
     finally:
