@@ -196,14 +196,16 @@ def test_sweep_workers_die_with_their_driver(tmp_path, how):
     driver = subprocess.Popen(
         [sys.executable, "-m", "sb3_fog", "sweep", str(sweep), "--out", str(tmp_path / "out"), "--workers", "1"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        # As from a terminal: a suite run in the background (nohup, "&") passes SIGINT on as ignored,
+        # and Python then leaves it ignored, so Ctrl-C would never reach the driver.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         assert _wait_for(lambda: is_locked(run), 120), "the worker did not start training"
         worker = int((run / LOCK_FILE).read_text())
         assert worker != driver.pid and _alive(worker)
         driver.send_signal(how)  # the driver only, not its process group
-        # 60 s: once, on a host loaded with two training runs beside the suite, 30 s were not enough
-        assert _wait_for(lambda: not _alive(worker), 60), f"the worker outlived its driver ({_where(driver.pid)})"
+        assert _wait_for(lambda: not _alive(worker), 30), f"the worker outlived its driver ({_where(driver.pid)})"
         # a rerun may train the folder now (the lock goes with the last of the worker's threads)
         assert _wait_for(lambda: not is_locked(run), 10)
     finally:
