@@ -50,9 +50,6 @@ from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
 
-#: The ready scores the CLI offers for the mean score (the registry's, with alpha = 0).
-SCORES = READY_SCORES
-
 
 def detect_algorithm(path: Path) -> str:
     """The algorithm of a saved file: the class name it records (files of this version), else
@@ -163,7 +160,7 @@ def evaluate_saved_model(
     :param discrete: one-hot skills (SAC models).
     :param region: ``"north"``, ``"south"``, ``"east"`` or ``"west"``: gives region share and safe
         state coverage.
-    :param score: a ready score (see :data:`SCORES`) for the mean score; ``None``: every f(s') = 1.
+    :param score: a ready score (see :data:`sb3_fog.registry.READY_SCORES`) for the mean score; ``None``: every f(s') = 1.
     :param n_skills: evaluation skills (METRA: 48).
     :param video_skills: skills in the video (0: no video).
     :param video_format: ``"mp4"`` (needs imageio-ffmpeg; falls back to gif without it) or ``"gif"``.
@@ -178,8 +175,8 @@ def evaluate_saved_model(
         raise ValueError(f"need n_skills >= 1 and video_skills >= 0, got {n_skills} and {video_skills}")
     if video_format not in ("mp4", "gif"):
         raise ValueError(f"video_format must be 'mp4' or 'gif', got {video_format!r}")
-    if score is not None and score not in SCORES:
-        raise ValueError(f"unknown score {score!r}; choose one of {sorted(SCORES)}")
+    if score is not None and score not in READY_SCORES:
+        raise ValueError(f"unknown score {score!r}; choose one of {sorted(READY_SCORES)}")
     spec = registered_spec(env_id)
     model = load_model(model_path, algo)
     statistics = model_state_statistics(model, env_id, state_normalization)
@@ -190,7 +187,7 @@ def evaluate_saved_model(
     base = make_env(spec, **make_kwargs)
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
     env = FoGWrapper(
-        base, skills=skill_space, score=SCORES[score]() if score else None, state_normalization=statistics,
+        base, skills=skill_space, score=READY_SCORES[score]() if score else None, state_normalization=statistics,
         intrinsic_reward=False,  # rollouts ignore rewards
     )
     if skill_free:
@@ -277,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--skill-dim", type=int, default=None, help="skill dimension (SAC models only)")
     parser.add_argument("--discrete", action="store_true", help="one-hot skills (SAC models only)")
     parser.add_argument("--region", choices=sorted(REGIONS), default=None, help="region for share / safe coverage")
-    parser.add_argument("--score", choices=sorted(SCORES), default=None, help="score for the mean score")
+    parser.add_argument("--score", choices=sorted(READY_SCORES), default=None, help="score for the mean score")
     parser.add_argument("--n-skills", type=int, default=48, help="evaluation skills (default 48)")
     parser.add_argument("--out", default="evaluation", help="output folder (default ./evaluation)")
     parser.add_argument("--video-skills", type=int, default=4, help="skills in the video, 0 for none (default 4)")

@@ -25,7 +25,7 @@ from sb3_fog.fog import FoG
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
 from sb3_fog.wrappers.skill_observation import split_skill
-from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory, memory_dtype, phi_step
+from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory, phi_step
 
 #: Attributes of SB3 callbacks that hold further callbacks (CallbackList, EventCallback, EvalCallback).
 _CHILD_CALLBACKS = ("callbacks", "callback", "callback_on_new_best", "callback_after_eval")
@@ -45,19 +45,28 @@ def attach_phi(env: gym.Env | VecEnv, phi: MetraPhi) -> bool:
     :return: whether the envs share the object itself (in-process); otherwise they hold copies, which
         :meth:`SkillReward.load_phi_state` keeps in step.
     """
+    if not is_skill_reward_env(env):
+        raise TypeError("every env must be wrapped in sb3_fog.FoGWrapper (or SkillReward) to read phi")
     if isinstance(env, VecEnv):
-        if not all(env.env_is_wrapped(SkillReward)):
-            raise TypeError("every env must be wrapped in sb3_fog.FoGWrapper (or SkillReward) to read phi")
         env.env_method("set_phi_training", False)
         env.env_method("set_phi", phi)  # in-process: the object itself; subprocess: a pickled copy
         return isinstance(env.unwrapped, DummyVecEnv)
-    try:
-        set_phi = env.get_wrapper_attr("set_phi")
-    except AttributeError as error:
-        raise TypeError("the env must be wrapped in sb3_fog.FoGWrapper (or SkillReward) to read phi") from error
     env.get_wrapper_attr("set_phi_training")(False)
-    set_phi(phi)
+    env.get_wrapper_attr("set_phi")(phi)
     return True
+
+
+def is_skill_reward_env(env: Any) -> bool:
+    """Whether ``env`` (a gym env, or every env of a VecEnv) computes its reward in a SkillReward."""
+    if isinstance(env, VecEnv):
+        return all(env.env_is_wrapped(SkillReward))
+    if isinstance(env, gym.Env):
+        try:
+            env.get_wrapper_attr("set_phi")
+        except AttributeError:
+            return False
+        return True
+    return False
 
 
 def _walk_callbacks(callback: Any, seen: set[int] | None = None) -> Iterator[Any]:
@@ -150,15 +159,13 @@ class PhiTrainingCallback(BaseCallback):
 
     # ------------------------------------------------------------------------------------ set-up
     def _init_callback(self) -> None:
-
-
         if isinstance(self.model, FoG):
             raise TypeError(
                 f"{type(self.model).__name__} trains its own phi from its replay buffer: PhiTrainingCallback is for "
                 "stock SB3 algorithms (SAC, TD3, ...) on FoGWrapper envs"
             )
         env = self.training_env
-        if not all(env.env_is_wrapped(SkillReward)):
+        if not is_skill_reward_env(env):
             raise TypeError("PhiTrainingCallback needs every training env wrapped in sb3_fog.FoGWrapper (or SkillReward)")
         vec_normalize = self.model.get_vec_normalize_env()
         if vec_normalize is not None and vec_normalize.norm_obs:
@@ -187,7 +194,7 @@ class PhiTrainingCallback(BaseCallback):
         self._shared = attach_phi(env, phi)
         state_shape = phi.state_shape
         if self.memory is None or self.memory.capacity != self.settings["phi_buffer_size"] or self.memory.states.shape[1:] != state_shape:
-            self.memory = TransitionMemory(self.settings["phi_buffer_size"], state_shape, self._skills.dim, memory_dtype(state_shape))
+            self.memory = TransitionMemory(self.settings["phi_buffer_size"], state_shape, self._skills.dim)
         if self.verbose:
             where = "shared by" if self._shared else "copied to"
             print(f"PhiTrainingCallback: {source} phi, {where} {env.num_envs} env(s), on {self.model.device}")
@@ -198,7 +205,7 @@ class PhiTrainingCallback(BaseCallback):
         self._eval_envs = []
         for callback in _walk_callbacks(self.locals.get("callback")):
             eval_env = getattr(callback, "eval_env", None)
-            if callback is self or eval_env is None or not _is_skill_reward_env(eval_env):
+            if callback is self or eval_env is None or not is_skill_reward_env(eval_env):
                 continue
             self._eval_envs.append((eval_env, attach_phi(eval_env, self.phi)))
 
@@ -234,21 +241,9 @@ class PhiTrainingCallback(BaseCallback):
     def sync(self) -> None:
         """Copy phi's weights to every env (training and evaluation) that holds a copy rather than phi itself."""
         assert self.phi is not None
+        holders = ([self.training_env] if not self._shared else []) + [env for env, shared in self._eval_envs if not shared]
+        if not holders:
+            return
         state = {key: value.detach().cpu() for key, value in self.phi.state_dict().items()}
-        if not self._shared:
-            self.training_env.env_method("load_phi_state", state)
-        for eval_env, shared in self._eval_envs:
-            if not shared:
-                eval_env.env_method("load_phi_state", state)  # type: ignore[union-attr]
-
-
-def _is_skill_reward_env(env: Any) -> bool:
-    if isinstance(env, VecEnv):
-        return all(env.env_is_wrapped(SkillReward))
-    if isinstance(env, gym.Env):
-        try:
-            env.get_wrapper_attr("set_phi")
-        except AttributeError:
-            return False
-        return True
-    return False
+        for env in holders:
+            env.env_method("load_phi_state", state)  # type: ignore[union-attr]

@@ -19,13 +19,16 @@ class TransitionMemory:
     :param capacity: the number of transitions kept.
     :param state_shape: the shape of what phi reads (``(state_dim,)`` or frames ``(C, H, W)``).
     :param skill_dim: the skill size.
-    :param dtype: the storage type (uint8 for frames).
+    :param dtype: the storage type; by default uint8 for frames, float32 for states.
     """
 
-    def __init__(self, capacity: int, state_shape: int | tuple[int, ...], skill_dim: int, dtype: type = np.float32) -> None:
+    def __init__(
+        self, capacity: int, state_shape: int | tuple[int, ...], skill_dim: int, dtype: type | None = None
+    ) -> None:
         if capacity < 1:
             raise ValueError(f"capacity must be >= 1, got {capacity}")
         shape = (state_shape,) if isinstance(state_shape, int) else tuple(state_shape)
+        dtype = dtype if dtype is not None else (np.uint8 if len(shape) == 3 else np.float32)
         self.states = np.zeros((capacity, *shape), dtype=dtype)
         self.next_states = np.zeros((capacity, *shape), dtype=dtype)
         self.reward_skills = np.zeros((capacity, skill_dim), dtype=np.float32)
@@ -58,11 +61,6 @@ def phi_step(phi: MetraPhi, memory: TransitionMemory, batch_size: int, rng: np.r
 def default_phi_buffer_size(state_shape: tuple[int, ...]) -> int:
     """Transitions an online phi keeps: 100,000 states or 10,000 frames (~0.7 GB of 64x64x9 frames)."""
     return 10_000 if len(state_shape) == 3 else 100_000
-
-
-def memory_dtype(state_shape: tuple[int, ...]) -> type:
-    """Frames are kept as uint8, states as float32."""
-    return np.uint8 if len(state_shape) == 3 else np.float32
 
 
 class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -165,9 +163,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         """
         self.train_phi = bool(enabled)
         if self.train_phi and self.memory is None:
-            self.memory = TransitionMemory(
-                self.phi_buffer_size, self._phi_state_shape, self._skills.dim, memory_dtype(self._phi_state_shape)
-            )
+            self.memory = TransitionMemory(self.phi_buffer_size, self._phi_state_shape, self._skills.dim)
         elif not self.train_phi:
             self.memory = None  # its transitions are no use to anyone else: free them
 
