@@ -61,8 +61,8 @@ class MetraPolicy(SACPolicy):
         (:func:`fused_adam_kwargs`).
     :param bf16_matmuls: run the actor's hidden layers and the Q networks under bf16 autocast
         (:class:`AutocastSequential`; phi, the action head and every loss stay float32). Experimental:
-        on a CPU with AMX-BF16 a 2 x 1024 MLP's forward and backward took a quarter to a third of the
-        fp32 time, but no learning check has compared it with fp32 yet. Refused on a CPU without
+        on a CPU with AMX-BF16 a 2 x 1024 METRA gradient step took 0.67-0.72x the fp32 time
+        (``benchmarks/train_step_variants.py``), but no learning check has compared it with fp32 yet. Refused on a CPU without
         bf16 instructions (:func:`cpu_has_bf16`), where it would be slower.
     Other parameters are those of ``SACPolicy``; ``net_arch`` defaults to ``[1024, 1024]``.
     """
