@@ -27,7 +27,7 @@ from stable_baselines3.common.logger import configure  # noqa: E402
 
 from sb3_fog import METRA, FoGWrapper  # noqa: E402
 from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
-from sb3_fog.fog.policies import cpu_has_bf16  # noqa: E402
+from sb3_fog.metra.policies import cpu_has_bf16  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "train_step_variants.json"
 VARIANTS = {"fp32": {}, "bf16": {"bf16_matmuls": True}}

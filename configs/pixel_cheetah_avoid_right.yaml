@@ -65,3 +65,22 @@ profiles:
     eval.n_skills: 8
     checkpoint_every: 1600
     torch_threads: 2
+  cpu_small:
+    # The CPU-sized pixel check: does phi spread the skills from pixels at all? NOT A REPRODUCTION.
+    # 32 x 32 frames (the paper: 64 x 64) through three narrow conv layers (16-32-64 channels, 256
+    # features; METRA: four, 48-96-192-384, 1536) in the actor, each Q and phi; 2 x 256 MLPs; METRA's
+    # state schedule (8 x 200 steps, then 50 gradient steps of batch 256; the paper's pixel runs take
+    # 200); the stand-in frame score; one torch thread. Epochs: what fits ~60 min per run here
+    # (benchmarks/RESULTS.md, "Pixel skills on a CPU").
+    epochs: 150
+    env.kwargs: {width: 32, height: 32}
+    score: {name: pixel_cheetah_left_floor, kwargs: {alpha: 0.0}}
+    algo_kwargs.device: cpu
+    algo_kwargs.gradient_steps: 50
+    algo_kwargs.buffer_size: 100000
+    algo_kwargs.policy_kwargs: {net_arch: [256, 256], features_extractor_kwargs: {channels: [16, 32, 64]}}
+    algo_kwargs.phi_net_arch: [256, 256]
+    algo_kwargs.phi_cnn_channels: [16, 32, 64]
+    eval.every: 48000
+    checkpoint_every: 48000
+    torch_threads: 1

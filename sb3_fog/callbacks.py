@@ -13,7 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Figure
 
 from sb3_fog.envs import StateLayout, layout_of
-from sb3_fog.envs.statistics import check_same_state_normalization
+from sb3_fog.envs.statistics import check_same_state_normalization, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
@@ -203,6 +203,7 @@ class SkillEvaluationCallback(BaseCallback):
                 skill_space=skill_space,
                 deterministic=self.deterministic,
                 seed=self.seed,
+                state_normalization=state_normalization_of(self.eval_env),  # as the evaluation feeds the policy
             )
         except RenderingUnavailable as error:
             # Not fatal: training goes on without videos.

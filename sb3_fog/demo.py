@@ -1,10 +1,14 @@
 """A short demo on the embedded point environment: METRA vs FoG ("stay north") vs random actions.
 
-Run ``python -m sb3_fog.demo`` (or ``make demo``). It trains METRA and FoG with a "stay in the
+Run ``python -m sb3_fog.demo`` (or ``./run.sh demo``). It trains METRA and FoG with a "stay in the
 north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic skills of each and of a
 random policy, prints state coverage and the share of coverage in the north, and writes a figure of
 the skills' trajectories to ``demo_skills.png``. The same function backs the learning benchmark
 (``benchmarks/learning_point.py``) at a larger budget.
+
+``python -m sb3_fog.demo --pretrained`` trains nothing: it evaluates the trained HalfCheetah models
+committed under ``models/`` (METRA and FoG, "do not flip over") as their runs' configs say, prints
+their flips and coverage, and draws their skills side by side (``halfcheetah_skills.png``).
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -26,6 +31,10 @@ from sb3_fog.scores import point_north
 from sb3_fog.wrappers import FoGWrapper
 
 METHODS = ("random", "metra", "fog")
+#: The committed trained models (a run folder each: model.zip, config.yaml, metrics.json, eval/).
+MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
+#: The models ``--pretrained`` shows, in the order of the figure's panels.
+PRETRAINED = ("halfcheetah_noflip_metra", "halfcheetah_noflip_fog")
 
 
 def north(cells: np.ndarray) -> np.ndarray:
@@ -88,13 +97,70 @@ def plot_runs(runs: list[PointRun], path: str) -> None:
     figure.savefig(path, dpi=80)
 
 
+def evaluate_pretrained(name: str, models_dir: Path = MODELS_DIR) -> tuple[str, SkillEvaluation]:
+    """Evaluate one committed model as its run's config says (48 skills, the run's seed); return
+    a label (method, seed, steps) and the evaluation."""
+    # Imported here: the point demo needs none of the experiment machinery.
+    from sb3_fog.experiments.builders import build_eval_env, build_score
+    from sb3_fog.experiments.runner import evaluate_as_configured, load_run_config
+    from sb3_fog.registry import ALGORITHMS
+    from sb3_fog.saved_models import load_model
+
+    run = models_dir / name
+    if not (run / "model.zip").is_file():
+        raise FileNotFoundError(
+            f"{run / 'model.zip'} not found: the trained models live in the repository's models/ folder "
+            "(a clone of sb3_fog has them; a wheel does not)"
+        )
+    config = load_run_config(run)
+    # The run's method names the class (files saved before the class was recorded load as FoG otherwise).
+    model = load_model(run / "model.zip", config.method if config.method in ALGORITHMS else None)
+    env = build_eval_env(config, build_score(config.score, seed=config.seed))
+    try:
+        evaluation = evaluate_as_configured(config, model, env)
+    finally:
+        env.close()
+    return f"{type(model).__name__}, seed {config.seed}, {model.num_timesteps:,} steps", evaluation
+
+
+def show_pretrained(out: str, models_dir: Path = MODELS_DIR) -> list[tuple[str, SkillEvaluation]]:
+    """Evaluate the committed HalfCheetah models, print their metrics and draw them side by side."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from sb3_fog.envs import HALFCHEETAH_ID
+    from sb3_fog.plotting import evaluation_summary
+
+    results = [evaluate_pretrained(name, models_dir) for name in PRETRAINED]
+    figure = Figure(figsize=(6.0 * len(results), 5.0))
+    FigureCanvasAgg(figure)
+    for index, (label, evaluation) in enumerate(results):
+        print(
+            f"{label}: flips {evaluation.flip_percentage:5.1f}% of 48 skills, "
+            f"state coverage {evaluation.state_coverage} cells, mean score {evaluation.mean_score:.2f}"
+        )
+        axis = figure.add_subplot(1, len(results), index + 1)
+        plot_skill_trajectories(evaluation, LAYOUTS[HALFCHEETAH_ID], title=f"{label}\n{evaluation_summary(evaluation)}", axis=axis)
+    figure.tight_layout()
+    figure.savefig(out, dpi=80)
+    print(f"skills plotted to {out}")
+    return results
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--timesteps", type=int, default=12_000, help="env steps per method")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="demo_skills.png", help="where to write the figure")
+    parser.add_argument("--out", default=None, help="where to write the figure (default demo_skills.png, "
+                        "or halfcheetah_skills.png with --pretrained)")
+    parser.add_argument("--pretrained", action="store_true",
+                        help="train nothing: evaluate the committed HalfCheetah models (METRA, FoG) under models/")
     args = parser.parse_args(argv)
     th.set_num_threads(1)  # small MLPs: 1 thread is much faster than 2 on small CPUs
+    if args.pretrained:
+        show_pretrained(args.out or "halfcheetah_skills.png")
+        return
+    args.out = args.out or "demo_skills.png"
     runs = []
     for method in METHODS:
         run = train_point(method, args.seed, args.timesteps)

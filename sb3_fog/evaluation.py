@@ -1,4 +1,7 @@
-"""Roll out evaluation skills and measure them (METRA: 48 deterministic skills)."""
+"""Roll out evaluation skills of a model in memory and measure them (METRA: 48 deterministic skills).
+
+For saved model files (loading, the `sb3-fog eval` command line) see :mod:`sb3_fog.saved_models`.
+"""
 
 from __future__ import annotations
 

@@ -25,7 +25,7 @@ import torch as th
 from torch import nn
 from torch.nn.utils.parametrizations import spectral_norm
 
-from sb3_fog.networks import MetraCNN
+from sb3_fog.networks import METRA_CNN_CHANNELS, MetraCNN
 
 
 class PhiLosses(NamedTuple):
@@ -115,6 +115,8 @@ class MetraPhi(nn.Module):
         code initialises phi; ``False`` keeps PyTorch's default initialisation.
     :param fused_adam: phi's Adam as one fused kernel per step (faster; rounds differently from the
         per-parameter loop in the last bits). lambda's one-number Adam is never fused.
+    :param cnn_channels: the widths of the CNN's convolutions, for frames (METRA: 48, 96, 192, 384;
+        fewer and narrower layers fit small frames on a CPU, e.g. ``(16, 32, 64)`` for 32 x 32).
     """
 
     def __init__(
@@ -131,6 +133,7 @@ class MetraPhi(nn.Module):
         spectral_normalization: bool = False,
         xavier_init: bool = True,
         fused_adam: bool = True,
+        cnn_channels: Sequence[int] = METRA_CNN_CHANNELS,
     ) -> None:
         super().__init__()
         # What __reduce__ rebuilds this phi from (its weights and optimiser states come after).
@@ -138,7 +141,7 @@ class MetraPhi(nn.Module):
             state_shape=state_shape, skill_dim=skill_dim, net_arch=tuple(net_arch), activation_fn=activation_fn,
             learning_rate=learning_rate, dual_learning_rate=dual_learning_rate, initial_lambda=initial_lambda,
             slack=slack, use_dual=use_dual, spectral_normalization=spectral_normalization, xavier_init=xavier_init,
-            fused_adam=fused_adam,
+            fused_adam=fused_adam, cnn_channels=tuple(cnn_channels),
         )
         if initial_lambda <= 0:
             raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
@@ -147,7 +150,7 @@ class MetraPhi(nn.Module):
         self.slack = float(slack)
         self.use_dual = use_dual
         if len(self.state_shape) == 3:
-            encoder = MetraCNN(self.state_shape[0])
+            encoder = MetraCNN(self.state_shape[0], tuple(cnn_channels))
             mlp = build_mlp(encoder.output_dim(self.state_shape), self.skill_dim, net_arch, activation_fn)
             self.net = nn.Sequential(encoder, *mlp)
         elif len(self.state_shape) == 1:

@@ -21,7 +21,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from sb3_fog.fog import FoG
+from sb3_fog.metra import METRA
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
 from sb3_fog.wrappers.skill_observation import split_skill
@@ -159,7 +159,7 @@ class PhiTrainingCallback(BaseCallback):
 
     # ------------------------------------------------------------------------------------ set-up
     def _init_callback(self) -> None:
-        if isinstance(self.model, FoG):
+        if isinstance(self.model, METRA):  # FoG, METRA, LSD, DoDont
             raise TypeError(
                 f"{type(self.model).__name__} trains its own phi from its replay buffer: PhiTrainingCallback is for "
                 "stock SB3 algorithms (SAC, TD3, ...) on FoGWrapper envs"

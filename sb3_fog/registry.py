@@ -1,6 +1,6 @@
 """One registry of what the package offers by name: algorithms, ready scores and regions.
 
-The evaluation CLI (:mod:`sb3_fog.evaluate`) and the experiment configs
+The evaluation CLI (:mod:`sb3_fog.saved_models`) and the experiment configs
 (:mod:`sb3_fog.experiments.registry`, which adds the config-only methods and scores on top) both read
 these tables, so a name means the same thing everywhere.
 """

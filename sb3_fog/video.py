@@ -30,6 +30,7 @@ from gymnasium.envs.registration import EnvSpec, load_env_creator
 from gymnasium.wrappers import TimeLimit
 
 from sb3_fog.envs.rendering import backend_failure, configure_gl_backend, load_triton_before_gl, make_env
+from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.evaluation import Predictor
 from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
@@ -196,6 +197,7 @@ def record_skill_video(
     deterministic: bool = True,
     seed: int = 0,
     frame_every: int = 1,
+    state_normalization: StateStatistics | None | str = "model",
 ) -> Path:
     """Roll out the first ``max_skills`` skills in lockstep and write them side by side to ``path``.
 
@@ -219,6 +221,11 @@ def record_skill_video(
     :param deterministic: mean actions (as in evaluation).
     :param seed: episode ``i`` is reset with seed ``seed + i``.
     :param frame_every: keep every ``frame_every``-th frame (2 halves the file).
+    :param state_normalization: the fixed statistics the policy's states are normalised with when a
+        plain env is wrapped here: ``"model"`` (the default) takes the model's own
+        (``model.state_normalization``, saved by FoG / METRA; none for other models), ``None`` means
+        raw states. Without them a model trained on normalised states sees raw ones and does
+        something else than in its evaluation.
     :return: the path written.
     :raises RenderingUnavailable: when the env cannot render ``rgb_array`` frames.
     :raises RenderingBackendError: when MuJoCo's GL backend (``MUJOCO_GL``) is bogus, missing or cannot start.
@@ -235,12 +242,16 @@ def record_skill_video(
     if len(skills) == 0:
         raise ValueError("no skills to record")
     skills = np.stack([skill_space.validate(skill) for skill in skills])
+    if isinstance(state_normalization, str):
+        if state_normalization != "model":
+            raise ValueError(f"state_normalization must be 'model', None or StateStatistics, got {state_normalization!r}")
+        state_normalization = getattr(model, "state_normalization", None)
 
     envs: list[gym.Env] = []
     writer = None
     try:
         for _ in skills:
-            envs.append(_skill_env(make_render_env(env_id_or_factory, render_kwargs), skill_space))
+            envs.append(_skill_env(make_render_env(env_id_or_factory, render_kwargs), skill_space, state_normalization))
         observations = []
         for index, (env, skill) in enumerate(zip(envs, skills, strict=True)):
             env.get_wrapper_attr("set_skill")(skill)
@@ -288,11 +299,12 @@ def record_skill_video(
     return path
 
 
-def _skill_env(env: gym.Env, skill_space: SkillSpace) -> gym.Env:
+def _skill_env(env: gym.Env, skill_space: SkillSpace, state_normalization: StateStatistics | None) -> gym.Env:
     try:
         env.get_wrapper_attr("set_skill")
     except AttributeError:
-        return FoGWrapper(env, skills=skill_space, intrinsic_reward=False)  # a video needs no reward
+        # a video needs no reward
+        return FoGWrapper(env, skills=skill_space, state_normalization=state_normalization, intrinsic_reward=False)
     if env.get_wrapper_attr("skill_space") != skill_space:
         raise ValueError(f"the env's skills {env.get_wrapper_attr('skill_space')} differ from {skill_space}")
     env.get_wrapper_attr("set_intrinsic_reward")(False)  # a video needs no reward

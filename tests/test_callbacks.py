@@ -3,6 +3,7 @@ import json
 
 import gymnasium as gym
 import imageio.v3 as iio
+import numpy as np
 import pytest
 from conftest import tiny_fog
 from stable_baselines3.common.logger import Figure, KVWriter, configure
@@ -114,3 +115,38 @@ def test_video_of_discrete_skills_in_a_grid_with_every_second_frame(tmp_path):
     with pytest.raises(ValueError, match="must end in"):
         record_skill_video(None, "sb3_fog/HalfCheetah-v0", skills.evaluation_skills(1, None), tmp_path / "x.avi",
                            skill_space=skills)
+
+
+class ObservationRecorder:
+    """A stand-in policy that records what it is fed (and acts with zeros), with FoG's attributes."""
+
+    def __init__(self, skill_space, state_normalization):
+        self.skill_space, self.state_normalization, self.seen = skill_space, state_normalization, []
+
+    def predict(self, observation, deterministic=True):
+        self.seen.append(np.array(observation))
+        return np.zeros(6, dtype=np.float32), None
+
+
+def test_a_video_feeds_the_policy_the_states_its_evaluation_feeds_it(tmp_path):
+    """A model trained on normalised states sees them normalised in its videos too (it saw raw
+    states there once, and its videos showed other behaviour than its evaluation)."""
+    from sb3_fog.envs.statistics import preset_statistics
+    from sb3_fog.skills import make_skill_space
+    from sb3_fog.video import record_skill_video
+
+    skills = make_skill_space(2)
+    statistics = preset_statistics("sb3_fog/HalfCheetah-v0")
+    skill = skills.evaluation_skills(1, np.random.default_rng(0))
+    expected, _ = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0"), skills=skills, state_normalization=statistics).reset(seed=0)
+    render = {"width": 32, "height": 32, "max_episode_steps": 3}
+    for explicit in ("model", statistics):
+        policy = ObservationRecorder(skills, statistics)
+        record_skill_video(policy, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render,
+                           state_normalization=explicit)
+        np.testing.assert_allclose(policy.seen[0][:18], expected[:18], rtol=1e-6)
+    raw = ObservationRecorder(skills, statistics)
+    record_skill_video(raw, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render, state_normalization=None)
+    assert not np.allclose(raw.seen[0][:18], expected[:18])
+    with pytest.raises(ValueError, match="state_normalization must be"):
+        record_skill_video(raw, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", state_normalization="preset")

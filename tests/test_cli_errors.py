@@ -78,7 +78,7 @@ def test_a_missing_backend_keeps_the_metrics_and_raises_rendering_backend_error(
         sb3_fog_main(["eval", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2",
                       "--video-skills", "1", "--out", str(out)])
     assert exit_info.value.code == 1
-    one_error_line(capsys, "python -m sb3_fog.evaluate", "RenderingBackendError: MUJOCO_GL='osmesa', but the osmesa libraries")
+    one_error_line(capsys, "python -m sb3_fog.saved_models", "RenderingBackendError: MUJOCO_GL='osmesa', but the osmesa libraries")
     report = json.loads((out / "metrics.json").read_text())  # written before the video was tried
     assert "state_coverage" in report["metrics"] and "video" not in report["files"]
 
@@ -112,7 +112,7 @@ def test_an_opengl_error_at_the_first_frame_is_a_rendering_backend_error(monkeyp
 def test_a_bogus_backend_stops_eval_with_one_line_before_mujoco_is_imported(models, tmp_path):
     # MuJoCo checks MUJOCO_GL when it is imported, which only a fresh process shows
     environment = {**os.environ, "MUJOCO_GL": "bogus"}
-    command = [sys.executable, "-m", "sb3_fog.evaluate", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0",
+    command = [sys.executable, "-m", "sb3_fog.saved_models", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0",
                "--n-skills", "2", "--video-skills", "0", "--out", str(tmp_path / "eval")]
     result = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=300)
     assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr

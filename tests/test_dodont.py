@@ -132,7 +132,7 @@ def test_state_policy_with_a_frame_classifier_through_a_config(method, tmp_path)
     # DoDont's own setting: the instruction network reads camera frames, the policy reads states.
     from sb3_fog.dodont import InstructionNetwork, load_instruction_network, save_instruction_network
     from sb3_fog.experiments.cli import main
-    from sb3_fog.experiments.config import load_config
+    from sb3_fog.experiments.loading import load_config
     from sb3_fog.experiments.runner import train
 
     network = InstructionNetwork((64, 64), hidden=8)

@@ -47,6 +47,17 @@ def test_point_env_moves_by_the_action_and_passes_the_checker():
         PointNavEnv(max_step=0.0)
 
 
+def test_every_entry_point_names_a_callable_and_every_id_has_a_layout():
+    from gymnasium.envs.registration import load_env_creator
+
+    ids = sorted(env_id for env_id in gym.registry if env_id.startswith("sb3_fog/"))
+    assert len(ids) == 10 and set(ids) == set(LAYOUTS)
+    for env_id in ids:
+        entry_point = gym.spec(env_id).entry_point
+        assert callable(load_env_creator(entry_point)), f"{env_id}: {entry_point}"
+    assert gym.spec("sb3_fog/Kitchen-v0").entry_point == "sb3_fog.envs.kitchen.envs:KitchenStateEnv"
+
+
 def test_layouts():
     assert layout_of(gym.make("sb3_fog/HalfCheetah-v0")).pitch_dim == 2
     assert LAYOUTS["sb3_fog/Ant-v0"].position_dims == (0, 1)
@@ -90,3 +101,19 @@ def test_a_model_that_names_files_is_compiled_from_its_path(tmp_path):
         '<mujoco><compiler settotalmass="2"/><worldbody><body><freejoint/><include file="part.xml"/></body></worldbody></mujoco>'
     )
     assert load_model(tmp_path / "main.xml").body_mass.sum() == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("env_id", ["sb3_fog/HalfCheetah-v0", "sb3_fog/Ant-v0"])
+def test_state_env_videos_follow_the_body(env_id):
+    """Frames come from the model's "track" camera (it follows the centre of mass); without a camera
+    name Gymnasium renders from a free camera that stays at the start, and a run leaves the picture."""
+    import mujoco
+
+    env = gym.make(env_id, render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    env.render()
+    model = env.unwrapped.model
+    track = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "track")
+    assert track >= 0 and env.unwrapped.mujoco_renderer.camera_id == track
+    assert model.cam_mode[track] == mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
+    env.close()

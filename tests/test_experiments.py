@@ -44,7 +44,7 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     # the config SB3 was given is not changed by it (SB3 writes into policy_kwargs)
     assert report["config"]["algo_kwargs"]["policy_kwargs"] == {"net_arch": [32, 32]}
 
-    # eval is sb3_fog.evaluate's command line; the run's config fills in env, score, region and the
+    # eval is sb3_fog.saved_models's command line; the run's config fills in env, score, region and the
     # evaluation seed, so it reproduces the final evaluation exactly
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
     evaluated = json.loads((run / "evaluation" / "metrics.json").read_text())
@@ -58,7 +58,7 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     # the periodic evaluation (every 800 steps) as a learning curve
     assert "## During training" in text and "| tiny_point | fog | default |" in text
     assert "| 800 |" in text.split("## During training")[1]
-    assert (tmp_path / "report_curves.png").stat().st_size > 1000
+    assert (tmp_path / "report_curves_tiny_point.png").stat().st_size > 1000
 
     # export keeps the three small files per run; the report on the copy is the same, curves included
     assert main(["export", str(tmp_path / "runs"), str(tmp_path / "kept")]) == 0
@@ -103,6 +103,12 @@ def test_export_copies_finished_runs_only_and_never_replaces_kept_results_silent
     assert main(["export", str(runs), str(kept), "--overwrite"]) == 0
     assert "a-seed1: copied 1, unchanged 1, the run has no eval/evaluations.jsonl" in capsys.readouterr().out
     assert (kept / "a-seed0" / "metrics.json").read_bytes() == (runs / "a-seed0" / "metrics.json").read_bytes()
+
+    # with the model: model.zip (and skills.png where the run has one) too, for a model to commit
+    with_model = tmp_path / "with_model"
+    assert main(["export", str(runs / "a-seed1"), str(with_model), "--with-model"]) == 0
+    assert (with_model / "model.zip").read_bytes() == b"big" and (with_model / "config.yaml").is_file()
+    assert "the run has no eval/evaluations.jsonl, skills.png" in capsys.readouterr().out
 
     with pytest.raises(SystemExit) as exit_info:  # copies inside the runs folder would be read as runs
         main(["export", str(runs), str(runs / "kept")])

@@ -10,7 +10,7 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_fog import FoGWrapper
 from sb3_fog.fog.fog import frozen, polyak_update_all
-from sb3_fog.fog.policies import fused_adam_kwargs
+from sb3_fog.metra.policies import fused_adam_kwargs
 from sb3_fog.phi import MetraPhi
 
 
@@ -116,7 +116,7 @@ def test_training_logs_the_means_of_the_steps():
 
 
 def test_bf16_layers_keep_the_state_dict_and_approximate_fp32(monkeypatch):
-    from sb3_fog.fog import policies
+    from sb3_fog.metra import policies
 
     monkeypatch.setattr(policies, "cpu_has_bf16", lambda: True)  # the wrapper runs anywhere; speed needs the CPU
     plain = point_model(policy_kwargs={"net_arch": [64, 64]})
@@ -139,7 +139,7 @@ def test_bf16_layers_keep_the_state_dict_and_approximate_fp32(monkeypatch):
 
 
 def test_bf16_is_refused_without_the_instructions(monkeypatch):
-    from sb3_fog.fog import policies
+    from sb3_fog.metra import policies
 
     monkeypatch.setattr(policies, "cpu_has_bf16", lambda: False)
     monkeypatch.setattr(th.cuda, "is_available", lambda: False)

@@ -1,3 +1,5 @@
+import inspect
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -6,7 +8,7 @@ from conftest import tiny_fog
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
-from sb3_fog import METRA, FoG, FoGWrapper
+from sb3_fog import LSD, METRA, DoDont, FoG, FoGWrapper
 from sb3_fog.fog import MetraPolicy
 from sb3_fog.scores import point_north
 
@@ -176,9 +178,28 @@ def test_phi_objective_is_reweighted_by_default_and_metra_is_unchanged():
     assert any(not th.equal(a, b) for a, b in zip(weighted, unweighted))
     # the same seed reproduces the run: the difference is the objective, not chance
     assert all(th.equal(a, b) for a, b in zip(weighted, phi_after()))
-    # METRA's scores are 1: weighting by them changes nothing
+    # METRA's scores are 1: weighting its phi objective by them changes nothing
+    class OnesWeightedMETRA(METRA):
+        def phi_objective_weights(self, batch):
+            return self.transition_scores(batch)
+
     metra = phi_after(METRA)
-    assert all(th.equal(a, b) for a, b in zip(metra, phi_after(METRA, weighted_phi_objective=False)))
+    assert all(th.equal(a, b) for a, b in zip(metra, phi_after(OnesWeightedMETRA)))
+
+
+def test_the_class_tree_reads_as_the_method():
+    # METRA is the whole algorithm; FoG = METRA + the score (and phi's re-weighting, a FoG parameter)
+    assert issubclass(FoG, METRA) and issubclass(LSD, METRA) and issubclass(DoDont, FoG)
+    assert not issubclass(METRA, FoG) and not issubclass(LSD, FoG)
+    assert "weighted_phi_objective" not in inspect.signature(METRA.__init__).parameters
+    assert "weighted_phi_objective" in inspect.signature(FoG.__init__).parameters
+    # FoG's other parameters are METRA's, positional ones included
+    model = FoG("MlpPolicy", north_env(), 3e-4, device="cpu", phi_net_arch=(8,), policy_kwargs={"net_arch": [8]})
+    assert model.learning_rate == 3e-4 and model.weighted_phi_objective is True
+    metra = METRA("MlpPolicy", north_env(), device="cpu", phi_net_arch=(8,), policy_kwargs={"net_arch": [8]})
+    assert not hasattr(metra, "weighted_phi_objective")
+    with pytest.raises(TypeError, match="weighted_phi_objective"):
+        METRA("MlpPolicy", north_env(), weighted_phi_objective=False)
 
 
 def test_phi_step_gets_the_transitions_scores_as_weights(monkeypatch):

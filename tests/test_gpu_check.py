@@ -82,16 +82,24 @@ def test_device_description(tiny):
 
 
 def test_a_small_budget_skips_the_later_sections_and_says_why(tiny, tmp_path):
-    # Enough for the first section (as long as it took in the full run) and half of it again, not for FoG's
-    # set-up after it, which needs at least as long again: FoG's strides are skipped (or interrupted).
-    metra = tiny["sections"]["metra_pixel"]
-    budget = metra["started_s"] + 1.5 * metra["duration_s"] + 1.0
-    result = run_check(tmp_path / "gpu.json", "--budget-s", f"{budget:.2f}")
+    # Enough for the first section (as long as it took in the last run) and half of it again, not for FoG's
+    # set-up after it, which needs at least as long again: FoG's strides are skipped (or interrupted). The
+    # budget comes from timings, and a loaded machine can run the next check much faster than the one
+    # timed: if FoG's strides all fit, the budget is derived again from that faster run (at most twice).
+    fog_sections = ("fog_pixel_N2", "fog_pixel_N1", "fog_pixel_N10")
+    timings = tiny
+    for _ in range(3):
+        metra = timings["sections"]["metra_pixel"]
+        budget = metra["started_s"] + 1.5 * metra["duration_s"] + 1.0
+        result = run_check(tmp_path / "gpu.json", "--budget-s", f"{budget:.2f}")
+        if all(name in result["skipped"] for name in fog_sections) or "metra_pixel" not in result["sections"]:
+            break
+        timings = result
     assert result["budget_s"] == pytest.approx(budget, abs=0.01)
     assert result["wall_s"] <= budget + 2.0
     assert set(result["sections"]).isdisjoint(result["skipped"])
     assert set(result["sections"]) | set(result["skipped"]) == set(SECTIONS)
-    for name in ("fog_pixel_N2", "fog_pixel_N1", "fog_pixel_N10"):
+    for name in fog_sections:
         assert name in result["skipped"], name
     assert all("budget" in reason for reason in result["skipped"].values()), result["skipped"]
     assert result["finished"] is (not any(reason.startswith("interrupted") for reason in result["skipped"].values()))

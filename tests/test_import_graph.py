@@ -87,7 +87,18 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_the_graph_sees_the_package():
     graph = import_graph()
     assert len(graph) > 60 and "sb3_fog.envs.layout" in graph["sb3_fog.envs"]
-    assert "sb3_fog.phi" in graph["sb3_fog.fog.fog"]
+    assert "sb3_fog.phi" in graph["sb3_fog.metra.metra"] and "sb3_fog.metra.metra" in graph["sb3_fog.fog.fog"]
+
+
+def test_the_kitchen_and_pixel_envs_share_one_base_and_not_each_other():
+    graph = import_graph()
+    kitchen = {name for name in graph if name == "sb3_fog.envs.kitchen" or name.startswith("sb3_fog.envs.kitchen.")}
+    pixel = {name for name in graph if name == "sb3_fog.envs.pixel" or name.startswith("sb3_fog.envs.pixel.")}
+    assert kitchen == {f"sb3_fog.envs.kitchen{part}" for part in ("", ".envs", ".joint_type_fix", ".rendering", ".tasks")}
+    assert "sb3_fog.envs.mujoco_env" in graph["sb3_fog.envs.kitchen.envs"] & graph["sb3_fog.envs.pixel.envs"]
+    assert graph["sb3_fog.envs.kitchen"] >= kitchen - {"sb3_fog.envs.kitchen"}  # it re-exports every part
+    assert not any(graph[name] & pixel for name in kitchen) and not any(graph[name] & kitchen for name in pixel)
+    assert not graph["sb3_fog.envs.mujoco_env"] & (kitchen | pixel)
 
 
 def test_the_cycle_finder_finds_cycles():
@@ -98,3 +109,62 @@ def test_the_cycle_finder_finds_cycles():
 def test_no_import_cycle_among_the_modules():
     cycle = find_cycle(import_graph())
     assert cycle is None, " -> ".join(cycle)
+
+
+# --- sb3_fog.envs: what a module imports, it imports when it is imported --------------------------
+ENVS = PACKAGE / "envs"
+#: What sb3_fog.envs imports inside functions on purpose. MuJoCo reads MUJOCO_GL once, when it is first
+#: imported, so mujoco and what imports it (Gymnasium's MuJoCo envs, gymnasium-robotics) wait until an
+#: env has chosen the GL backend (sb3_fog.envs.rendering): registering the ids imports none of them.
+#: triton must load before the first GL context, and only where it is installed.
+DEFERRED = ("mujoco", "gymnasium.envs.mujoco", "gymnasium_robotics", "triton")
+
+
+def _is_deferred(name: str) -> bool:
+    return any(name == deferred or name.startswith(f"{deferred}.") for deferred in DEFERRED)
+
+
+def _imported_names(nodes: list[ast.Import | ast.ImportFrom]) -> set[str]:
+    """The absolute module names that ``nodes`` import."""
+    names: set[str] = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        else:
+            assert node.level == 0, "sb3_fog.envs imports absolutely"
+            names.add(node.module or "")
+    return names
+
+
+def _function_level_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
+    found: dict[int, ast.Import | ast.ImportFrom] = {}
+    for function in ast.walk(tree):
+        if isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(function):
+                if isinstance(node, (ast.Import, ast.ImportFrom)):
+                    found[id(node)] = node
+    return list(found.values())
+
+
+def test_envs_have_no_module_getattr_and_defer_only_mujoco():
+    paths = {module_name(path): path for path in PACKAGE.rglob("*.py")}
+    graph = import_graph()
+
+    def imports_deferred(name: str, seen: frozenset[str] = frozenset()) -> bool:
+        """Whether importing sb3_fog module ``name`` imports a deferred module (itself or through another)."""
+        at_import = _imported_names(module_level_imports(ast.parse(paths[name].read_text())))
+        if any(_is_deferred(imported) for imported in at_import):
+            return True
+        return any(imports_deferred(target, seen | {name}) for target in graph[name] - seen - {name})
+
+    envs = sorted(name for name, path in paths.items() if ENVS == path.parent or ENVS in path.parents)
+    assert {"sb3_fog.envs.mujoco_env", "sb3_fog.envs.kitchen.envs", "sb3_fog.envs.pixel.envs"} <= set(envs)
+    for name in envs:
+        tree = ast.parse(paths[name].read_text())
+        lazy = [node.name for node in tree.body if isinstance(node, ast.FunctionDef) and node.name in ("__getattr__", "__dir__")]
+        assert not lazy, f"{name} defines a module-level {lazy[0]}"
+        for imported in sorted(_imported_names(_function_level_imports(tree))):
+            own = imported == "sb3_fog" or imported.startswith("sb3_fog.")
+            assert _is_deferred(imported) or (own and imports_deferred(imported)), (
+                f"{name} imports {imported} inside a function: import it at the top of the module"
+            )

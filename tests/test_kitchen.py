@@ -27,6 +27,7 @@ from sb3_fog.envs.kitchen import (  # noqa: E402
     PIXEL_KITCHEN_ID,
     KitchenRenderer,
     achieved_tasks,
+    joint_type_fix,  # noqa: E402
     kitchen_layouts,
     patch_joint_type_comparison,
     register_kitchen_envs,
@@ -94,7 +95,7 @@ def test_patch_is_idempotent_and_reaches_modules_that_imported_by_name(monkeypat
     user.get_joint_qvel = mujoco_utils.get_joint_qvel
     monkeypatch.setitem(sys.modules, user.__name__, user)
     monkeypatch.setattr(mujoco_utils, "get_joint_qpos", broken_get_joint_qpos)
-    monkeypatch.setattr(kitchen, "_patched", None)
+    monkeypatch.setattr(joint_type_fix, "_patched", None)
 
     assert patch_joint_type_comparison() == ("get_joint_qpos",)  # the others work (already replaced here)
     assert mujoco_utils.get_joint_qpos is kitchen.get_joint_qpos

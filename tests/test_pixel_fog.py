@@ -8,7 +8,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 from sb3_fog import METRA, FoG, FoGWrapper
 from sb3_fog.buffers import SkillDictReplayBuffer
-from sb3_fog.fog.policies import SeparateEncoderCritic
+from sb3_fog.metra.policies import SeparateEncoderCritic
 from sb3_fog.networks import MetraCNN
 from sb3_fog.scores import StateScore
 
@@ -139,3 +139,22 @@ def test_pixel_fog_on_the_pixel_cheetah_and_its_evaluation():
     # the metrics read info["true_state"] = [x, z, pitch], not the frames
     assert result.trajectories[0].states.shape == (21, 3)
     assert result.flip_percentage is not None and result.state_coverage >= 1
+
+
+def test_narrow_cnns_for_small_frames_in_every_network_and_after_load(tmp_path):
+    """The CPU-sized pixel profile: 3 narrow conv layers in the policy's encoders and in phi's."""
+    channels = (8, 16, 32)
+    model = tiny_pixel_model(pixel_env(), phi_cnn_channels=channels,
+                             policy_kwargs={"net_arch": [16], "features_extractor_kwargs": {"channels": channels}})
+    convs = [m for m in model.phi.net[0].modules() if isinstance(m, th.nn.Conv2d)]
+    assert [c.out_channels for c in convs] == list(channels)
+    actor_convs = [m for m in model.actor.features_extractor.modules() if isinstance(m, th.nn.Conv2d)]
+    assert [c.out_channels for c in actor_convs] == list(channels)
+    model.learn(60)
+    model.save(tmp_path / "narrow")
+    loaded = FoG.load(tmp_path / "narrow", env=pixel_env(), device="cpu")
+    assert tuple(loaded.phi_cnn_channels) == channels
+    for a, b in zip(model.phi.state_dict().values(), loaded.phi.state_dict().values()):
+        assert th.equal(a, b)
+    # 32 x 32 frames through three layers: 32 -> 15 -> 6 -> 2
+    assert MetraCNN(9, (8, 16, 32))(th.zeros(1, 9, 32, 32, dtype=th.uint8)).shape == (1, 32 * 2 * 2)

@@ -70,3 +70,60 @@ def test_report_says_when_a_run_has_too_few_evaluations(tmp_path):
     flips = next(e for e in json.loads((tmp_path / "summary.json").read_text()) if e["metric"] == "flip_percentage")
     assert flips["last_three"]["1"] is None and flips["last_three_mean"] is None and flips["final_mean"] == 6.0
     assert "(a run has < 3 evaluations)" in markdown
+
+
+def write_setting_run(folder: Path, method: str, setting: str, seed: int, flips: list[float]) -> None:
+    (folder / "eval").mkdir(parents=True)
+    config = {**CONFIG, "method": method, "setting": setting}
+    report = {"metrics": {"flip_percentage": flips[-1], "state_coverage": 40.0}, "config": config, "seed": seed, "total_timesteps": 1}
+    (folder / "metrics.json").write_text(json.dumps(report))
+    rows = [{"timesteps": 1000 * (i + 1), "flip_percentage": v, "state_coverage": 40.0} for i, v in enumerate(flips)]
+    (folder / "eval" / "evaluations.jsonl").write_text("".join(json.dumps(row) + "\n" for row in rows))
+
+
+@pytest.fixture
+def sweep_like(tmp_path):
+    """FoG, METRA and LSD at their defaults, FoG's alpha ablation and two named FoG variants, 2 seeds each."""
+    cells = [("fog", "default"), ("metra", "default"), ("lsd", "default"), ("fog", "alpha0.5"), ("fog", "alpha0.8"),
+             ("fog", "paper_score_only"), ("fog", "phi_weighting_only")]
+    for method, setting in cells:
+        for seed in (0, 1):
+            write_setting_run(tmp_path / f"{setting}-{method}-seed{seed}", method, setting, seed, [10.0, 20.0, 30.0])
+    return tmp_path
+
+
+def test_report_draws_one_curves_figure_per_comparison(sweep_like):
+    from sb3_fog.experiments.report import collect_reports, default_comparisons, group_reports
+
+    groups = group_reports(collect_reports(sweep_like)[0])
+    drawn = {c.title: sorted(groups[n].label for n in c.members) for c in default_comparisons(groups)}
+    assert drawn == {
+        "hc: FoG vs METRA": ["fog", "metra"],
+        "hc: methods": ["fog", "lsd", "metra"],
+        "hc: fog alpha ablation": ["fog", "fog/alpha0.5", "fog/alpha0.8"],
+        "hc: fog variants": ["fog", "fog/paper_score_only", "fog/phi_weighting_only"],
+    }
+    markdown, path, _ = write_report(sweep_like)
+    figures = sorted(p.name for p in sweep_like.glob("report_curves_*.png"))
+    assert figures == ["report_curves_hc_fog_alpha_ablation.png", "report_curves_hc_fog_variants.png",
+                       "report_curves_hc_fog_vs_metra.png", "report_curves_hc_methods.png"]
+    assert all(f"]({name})" in markdown for name in figures)
+    assert not (sweep_like / "report_curves.png").exists()
+
+
+def test_report_compare_picks_the_named_runs_and_refuses_unknown_labels(sweep_like):
+    from sb3_fog.experiments.config import ConfigError
+
+    markdown, _, _ = write_report(sweep_like, compare=["Alpha only=fog/alpha0.5,fog/alpha0.8"])
+    assert [p.name for p in sweep_like.glob("report_curves_*.png")] == ["report_curves_alpha_only.png"]
+    assert "### Alpha only" in markdown
+    with pytest.raises(ConfigError, match="no runs labelled 'fog/alpha9'.*hc:fog/alpha0.5"):
+        write_report(sweep_like, compare=["x=fog,fog/alpha9"])
+    with pytest.raises(ConfigError, match="write TITLE=label"):
+        write_report(sweep_like, compare=["no equals sign"])
+
+
+def test_a_lone_group_still_gets_its_curves(tmp_path):
+    write_run(tmp_path / "s0", 0, 5.0, [5.0, 5.0, 5.0])
+    markdown, _, _ = write_report(tmp_path)
+    assert [p.name for p in tmp_path.glob("report_curves_*.png")] == ["report_curves_hc.png"]

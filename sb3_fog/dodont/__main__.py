@@ -50,7 +50,7 @@ def load_episodes(paths: str | Path | Sequence[str | Path], prefix: str = "episo
 
 def record(args: argparse.Namespace) -> dict:
     from sb3_fog import FoGWrapper
-    from sb3_fog.evaluate import load_model, model_state_statistics
+    from sb3_fog.saved_models import load_model, model_state_statistics
 
     if (args.model is None) == (args.skill_dim is None):
         raise SystemExit("give --model (a saved skill model) or --skill-dim (random actions), not both")

@@ -12,7 +12,8 @@ import torch as th
 
 from sb3_fog.dodont.instruction import frame_pairs
 from sb3_fog.evaluation import Predictor, rollout_skills
-from sb3_fog.fog.fog import FoG, Samples
+from sb3_fog.fog.fog import FoG
+from sb3_fog.metra.metra import Samples
 from sb3_fog.scores.base import Score, checked_scores
 
 
@@ -29,7 +30,7 @@ class DoDont(FoG):
     :param weighted_phi_objective: re-weight phi's objective by the instruction network too, as FoG
         does. Off by default: DoDont's results in ``benchmarks/RESULTS.md`` were trained with phi on
         METRA's unweighted objective, and we have not checked which DoDont's own code does.
-    Other parameters are :class:`sb3_fog.FoG`'s.
+    Other parameters are :class:`sb3_fog.FoG`'s (so :class:`sb3_fog.METRA`'s).
     """
 
     def __init__(

@@ -21,7 +21,7 @@ import numpy as np
 import torch as th
 from torch import nn
 from torch.nn import functional as F
-from tqdm.auto import tqdm
+from tqdm import tqdm  # not tqdm.auto: in a notebook without ipywidgets it warns at import
 
 from sb3_fog.networks import MetraCNN
 from sb3_fog.scores.base import Score

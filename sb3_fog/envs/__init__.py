@@ -68,7 +68,8 @@ def register_envs() -> None:
         id=HALFCHEETAH_ID,
         entry_point="sb3_fog.envs.total_mass:HalfCheetahEnv",  # v5, without MuJoCo 4's settotalmass warning
         max_episode_steps=200,
-        kwargs={"exclude_current_positions_from_observation": False},
+        # "track": videos follow the body (Gymnasium's default free camera stays at the start)
+        kwargs={"exclude_current_positions_from_observation": False, "camera_name": "track"},
     )
     gym.register(
         id=ANT_ID,
@@ -78,6 +79,7 @@ def register_envs() -> None:
             "exclude_current_positions_from_observation": False,
             "include_cfrc_ext_in_observation": False,
             "terminate_when_unhealthy": False,
+            "camera_name": "track",
         },
     )
     gym.register(id=POINT_ID, entry_point="sb3_fog.envs.point:PointNavEnv", max_episode_steps=50)

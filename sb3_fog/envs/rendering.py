@@ -39,6 +39,7 @@ from functools import cache
 from types import ModuleType, TracebackType
 from typing import TYPE_CHECKING, Any
 
+import gymnasium as gym
 import numpy as np
 
 if TYPE_CHECKING:  # mujoco is imported lazily (see the module docstring)
@@ -200,8 +201,6 @@ def make_env(env_id: Any, **kwargs: Any) -> Any:
     :param env_id: a registered id or ``EnvSpec``.
     :param kwargs: ``gym.make`` arguments.
     """
-    import gymnasium as gym
-
     with gl_errors_as_backend_errors():
         return gym.make(env_id, **kwargs)
 
@@ -318,10 +317,11 @@ def make_fast_renderer(
 
 
 class CameraRenderer:
-    """Renders RGB frames of one model from one of its cameras with :func:`make_fast_renderer`.
+    """Renders RGB frames of one model from one camera with :func:`make_fast_renderer`.
 
     :param model: the compiled model (its visual settings are changed, see :func:`make_fast_renderer`).
-    :param camera: the camera's name or id in the model.
+    :param camera: the name or id of one of the model's cameras, or a ``mujoco.MjvCamera`` of its own
+        (e.g. a free camera; used as it is).
     :param width: frame width in pixels.
     :param height: frame height in pixels.
     :param coarse_primitives: see :func:`make_fast_renderer`.
@@ -330,22 +330,30 @@ class CameraRenderer:
     """
 
     def __init__(
-        self, model: mujoco.MjModel, camera: str | int, width: int = 64, height: int = 64, coarse_primitives: bool = True
+        self,
+        model: mujoco.MjModel,
+        camera: str | int | mujoco.MjvCamera,
+        width: int = 64,
+        height: int = 64,
+        coarse_primitives: bool = True,
     ) -> None:
         mujoco_module = import_mujoco()
-        camera_id = (
-            mujoco_module.mj_name2id(model, mujoco_module.mjtObj.mjOBJ_CAMERA, camera)
-            if isinstance(camera, str)
-            else int(camera)
-        )
-        if not 0 <= camera_id < model.ncam:
-            cameras = [model.camera(i).name for i in range(model.ncam)]
-            raise ValueError(f"the model has no camera {camera!r}; its cameras are {cameras}")
         self.width, self.height = int(width), int(height)
-        # One MjvCamera made up front, so that each frame skips the name lookup of update_scene.
-        self._camera = mujoco_module.MjvCamera()
-        self._camera.type = mujoco_module.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = camera_id
+        if isinstance(camera, mujoco_module.MjvCamera):
+            self._camera = camera
+        else:
+            camera_id = (
+                mujoco_module.mj_name2id(model, mujoco_module.mjtObj.mjOBJ_CAMERA, camera)
+                if isinstance(camera, str)
+                else int(camera)
+            )
+            if not 0 <= camera_id < model.ncam:
+                cameras = [model.camera(i).name for i in range(model.ncam)]
+                raise ValueError(f"the model has no camera {camera!r}; its cameras are {cameras}")
+            # One MjvCamera made up front, so that each frame skips the name lookup of update_scene.
+            self._camera = mujoco_module.MjvCamera()
+            self._camera.type = mujoco_module.mjtCamera.mjCAMERA_FIXED
+            self._camera.fixedcamid = camera_id
         self._renderer: mujoco.Renderer | None = make_fast_renderer(
             model, width=self.width, height=self.height, coarse_primitives=coarse_primitives
         )

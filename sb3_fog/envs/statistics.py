@@ -165,8 +165,7 @@ def _main() -> None:
     parser.add_argument("--length", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    import sb3_fog.envs  # noqa: F401  (registers the ids)
-
+    # The ids are registered: importing this module ran sb3_fog.envs (its package) first.
     for env_id in args.env_ids:
         stats = compute_state_statistics(env_id, args.rollouts, args.length, args.seed)
         print(f'"{env_id}": StateStatistics(')

@@ -1,7 +1,8 @@
 """Experiments from YAML configs: the ``sb3-fog`` command line (train, eval, sweep, report, validate).
 
 Layering (imports point down): ``config`` (schema, YAML, profiles, overrides) -> ``registry``
-(methods, scores, regions) -> ``algo_checks`` -> ``validation`` -> ``builders`` (env, score, model)
+(methods, scores, regions) -> ``algo_checks`` -> ``validation`` -> ``loading`` (read and validate)
+-> ``builders`` (env, score, model)
 -> ``checkpoints`` -> ``resume`` (the newest checkpoint that loads) and ``locking`` (one trainer per
 run folder) -> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``export`` -> ``cli``.
 """
@@ -13,10 +14,9 @@ from sb3_fog.experiments.config import (
     EvalConfig,
     ExperimentConfig,
     ScoreConfig,
-    config_from_dict,
-    load_config,
 )
 from sb3_fog.experiments.export import ExportedRun, ExportError, export_results
+from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.resume import CheckpointWarning

@@ -3,18 +3,20 @@
 Usage::
 
     sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set algo_kwargs.learning_rate=3e-4] [--out DIR] [--resume]
-    sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [python -m sb3_fog.evaluate options]
+    sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [python -m sb3_fog.saved_models options]
     sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
     sb3-fog report runs/halfcheetah_noflip [--out report.md]
     sb3-fog export runs/halfcheetah_noflip benchmarks/results/halfcheetah_noflip [--overwrite]
     sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
+    sb3-fog gallery runs/halfcheetah_noflip-cpu-seed0/model.zip [--out DIR] [--skills K] [--frames N] [--fps F] [--width W] [--seed S]
 
 (``python -m sb3_fog`` is the same.) ``export`` copies each finished run's ``config.yaml``,
 ``metrics.json`` and ``eval/evaluations.jsonl`` (not its model or checkpoints) to another folder,
-where ``report`` gives the same table and curves. ``eval`` is :mod:`sb3_fog.evaluate`'s command line; given a
+where ``report`` gives the same table and curves. ``eval`` is :mod:`sb3_fog.saved_models`'s command line; given a
 model inside a run folder, it reads ``--env`` (and the score, region and algorithm where that
-command knows them) from the run's ``config.yaml`` unless they are given.
+command knows them) from the run's ``config.yaml`` unless they are given. ``gallery`` writes one
+self-contained HTML page of a run's skills (:mod:`sb3_fog.gallery`).
 """
 
 from __future__ import annotations
@@ -27,18 +29,22 @@ from pathlib import Path
 import yaml
 
 from sb3_fog.cli_errors import reported_errors
-from sb3_fog.evaluate import main as evaluate_main
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.checkpoints import CheckpointError
-from sb3_fog.experiments.config import ConfigError, config_from_dict, load_config, load_yaml
+from sb3_fog.experiments.config import ConfigError, load_yaml
 from sb3_fog.experiments.export import ExportError, export_results
+from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.registry import METHODS
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps
+from sb3_fog.gallery import GalleryError
+from sb3_fog.gallery import add_arguments as add_gallery_arguments
+from sb3_fog.gallery import run_command as gallery_command
 from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS
+from sb3_fog.saved_models import main as evaluate_main
 
 EXIT_USAGE = 2
 EXIT_FAILED_RUNS = 1
@@ -68,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--no-progress-bar", action="store_true", help="no progress bar (same as --set progress_bar=false)")
 
     commands.add_parser(
-        "eval", help="evaluate a saved model (python -m sb3_fog.evaluate; see sb3-fog eval --help)", add_help=False
+        "eval", help="evaluate a saved model (python -m sb3_fog.saved_models; see sb3-fog eval --help)", add_help=False
     )
 
     sweep = commands.add_parser("sweep", help="run a grid of settings x methods x seeds")
@@ -85,15 +91,25 @@ def build_parser() -> argparse.ArgumentParser:
     report = commands.add_parser("report", help="markdown table and figure of the finished runs under a folder")
     report.add_argument("dir", help="a folder of run folders")
     report.add_argument("--out", default=None, help="the markdown file (default DIR/report.md; the figure goes beside it)")
+    report.add_argument(
+        "--compare",
+        action="append",
+        metavar="TITLE=LABEL,LABEL",
+        help="one learning-curve figure of these runs (labels as the table writes them: fog, fog/alpha0.5); "
+        "repeat for more; default: FoG vs METRA, the methods, and each ablation family",
+    )
 
-    export = commands.add_parser("export", help="copy the finished runs' config, metrics and evaluations (not models) to a folder")
+    export = commands.add_parser("export", help="copy the finished runs' config, metrics and evaluations (models too with --with-model) to a folder")
     export.add_argument("dir", help="a folder of run folders")
     export.add_argument("dest", help="where the copies go, under the same relative paths")
     export.add_argument("--overwrite", action="store_true", help="replace destination files that differ from the runs'")
+    export.add_argument("--with-model", action="store_true", help="copy the final model.zip and skills.png too")
 
     validate = commands.add_parser("validate", help="check configs and sweep files without training")
     validate.add_argument("files", nargs="+", help="experiment or sweep YAML files")
     _add_config_options(validate)
+
+    add_gallery_arguments(commands.add_parser("gallery", help="one HTML page of a model's skills: animations, trajectories, scores, curves"))
     return parser
 
 
@@ -104,11 +120,12 @@ def main(argv: list[str] | None = None) -> int:
         return _eval(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"train": _train, "sweep": _sweep, "report": _report, "export": _export, "validate": _validate}
+    commands = {"train": _train, "sweep": _sweep, "report": _report, "export": _export, "validate": _validate,
+                "gallery": gallery_command}
     try:
         with reported_errors(f"sb3-fog {args.command}"):
             return commands[args.command](args)
-    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError) as error:
+    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError, GalleryError) as error:
         parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
     return 0
 
@@ -173,14 +190,14 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    markdown, path, figure = write_report(args.dir, args.out)
+    markdown, path, figure = write_report(args.dir, args.out, args.compare)
     print(markdown)
     print(f"wrote {path}" + (f" and {figure}" if figure else ""))
     return 0
 
 
 def _export(args: argparse.Namespace) -> int:
-    exported = export_results(args.dir, args.dest, overwrite=args.overwrite)
+    exported = export_results(args.dir, args.dest, overwrite=args.overwrite, with_model=args.with_model)
     for run in exported:
         line = f"{run.run}: copied {len(run.copied)}, unchanged {len(run.unchanged)}"
         print(line + (f", the run has no {', '.join(run.missing)}" if run.missing else ""))

@@ -370,18 +370,15 @@ def _dataclass_in(annotation: Any) -> type | None:
     return next((member for member in members if dataclasses.is_dataclass(member)), None)
 
 
-def config_from_dict(data: Mapping[str, Any], validate: bool = True) -> ExperimentConfig:
-    """Build an :class:`ExperimentConfig` from a mapping (no ``profiles``) and validate it.
+def read_config(data: Mapping[str, Any]) -> ExperimentConfig:
+    """Read a mapping (no ``profiles``) into an :class:`ExperimentConfig`, checking keys and types only.
 
-    :param data: the config's keys.
-    :param validate: also run the semantic checks (env id, score, method, algorithm arguments).
+    The semantic checks (env id, score, method, algorithm arguments) need the registry, which imports
+    the algorithms: :func:`sb3_fog.experiments.loading.config_from_dict` runs both.
+
     :raises ConfigError: naming the key at fault.
     """
     config: ExperimentConfig = read_dataclass(ExperimentConfig, dict(data), "")
-    if validate:
-        from sb3_fog.experiments.validation import validate_config  # the registry imports the algorithms
-
-        validate_config(config)
     return config
 
 
@@ -397,31 +394,6 @@ def resolve_profile(data: Mapping[str, Any], profile: str | None, source: str = 
         available = ", ".join(sorted(profiles)) or "none"
         raise ConfigError(f"profiles.{profile}", f"does not exist{source}; profiles of this config: {available}")
     return apply_overrides(data, profiles[profile], source=f" (profile {profile!r})")
-
-
-def load_config(
-    path: str | Path,
-    profile: str | None = None,
-    overrides: Iterable[str] | Mapping[str, Any] = (),
-    validate: bool = True,
-) -> ExperimentConfig:
-    """Read a YAML config, apply ``profile`` and the ``key=value`` ``overrides``, and validate it.
-
-    Example::
-
-        config = load_config("configs/halfcheetah_noflip.yaml", profile="cpu", overrides=["seed=1"])
-
-    :param path: the YAML file.
-    :param profile: a key of the file's ``profiles`` (``cpu``, ``paper``), or ``None`` for the base values.
-    :param overrides: ``"key=value"`` strings (values are YAML) or a mapping of dotted keys.
-    :param validate: run the semantic checks too (no env, score or model is built).
-    :raises ConfigError: naming the key at fault.
-    """
-    data = resolve_profile(load_yaml(path), profile, source=f" in {path}")
-    if not isinstance(overrides, Mapping):
-        overrides = [parse_assignment(text) for text in overrides]
-    data = apply_overrides(data, overrides, source=" (--set)")
-    return config_from_dict(data, validate=validate)
 
 
 def dump_config(config: ExperimentConfig, path: str | Path) -> None:

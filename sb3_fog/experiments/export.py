@@ -18,6 +18,8 @@ from sb3_fog.experiments.report import collect_reports
 from sb3_fog.experiments.runner import CONFIG_FILE, EVALUATIONS_FILE, METRICS_FILE
 
 RESULT_FILES = (CONFIG_FILE, METRICS_FILE, EVALUATIONS_FILE)
+#: What ``with_model`` adds: the final model (a few MB at 2 x 256) and its skills figure.
+MODEL_FILES = ("model.zip", "skills.png")
 
 
 class ExportError(RuntimeError):
@@ -35,7 +37,9 @@ class ExportedRun:
     missing: list[str] = field(default_factory=list)
 
 
-def export_results(root: str | Path, dest: str | Path, overwrite: bool = False) -> list[ExportedRun]:
+def export_results(
+    root: str | Path, dest: str | Path, overwrite: bool = False, with_model: bool = False
+) -> list[ExportedRun]:
     """Copy ``config.yaml``, ``metrics.json`` and ``eval/evaluations.jsonl`` of every finished run under
     ``root`` (a training ``metrics.json`` marks one) to the same relative path under ``dest``.
 
@@ -45,6 +49,8 @@ def export_results(root: str | Path, dest: str | Path, overwrite: bool = False) 
     :param dest: where the copies go (created if missing); must not be inside ``root``.
     :param overwrite: replace destination files that differ from the run's; otherwise such a file
         stops the export (results already kept are not replaced silently).
+    :param with_model: copy the final ``model.zip`` and ``skills.png`` too (e.g. a model to commit,
+        which ``sb3-fog eval`` and ``sb3-fog gallery`` read with the run's config beside it).
     :return: one entry per finished run, in path order; ``missing`` lists files the run lacks (a run
         with no periodic evaluation has no ``evaluations.jsonl``).
     :raises FileNotFoundError: no finished run under ``root``.
@@ -64,7 +70,7 @@ def export_results(root: str | Path, dest: str | Path, overwrite: bool = False) 
         run_dir = Path(report["_path"]).parent
         exported = ExportedRun(run=run_dir.relative_to(root))
         copies = []
-        for name in RESULT_FILES:
+        for name in RESULT_FILES + (MODEL_FILES if with_model else ()):
             source, target = run_dir / name, dest / exported.run / name
             if not source.is_file():
                 exported.missing.append(name)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from scipy import stats
 
+from sb3_fog.experiments.config import ConfigError
 from sb3_fog.experiments.runner import EVALUATIONS_FILE
 
 #: Metrics in the table and the figure, with their column titles; the shares are shown in %.
@@ -236,11 +238,75 @@ def curves_table(groups: list[RunGroup], curves: Curves) -> str:
     return "\n".join(lines)
 
 
-def curves_figure(groups: list[RunGroup], curves: Curves, path: str | Path) -> Path | None:
-    """One panel per main metric: each group's mean over seeds against env steps, ± std shaded."""
-    if not curves:
+@dataclass
+class Comparison:
+    """A set of groups drawn on one figure: e.g. FoG vs METRA, or FoG beside its alpha ablation."""
+
+    title: str
+    members: list[int]  # indices into the report's groups
+
+    @property
+    def slug(self) -> str:
+        return re.sub(r"[^a-z0-9]+", "_", self.title.lower()).strip("_")
+
+
+def _setting_family(setting: str) -> str:
+    """``alpha0.5`` -> ``alpha``, ``b0.1`` -> ``b``; settings without a number are one family, ``variants``."""
+    match = re.fullmatch(r"([A-Za-z_]+?)_?[-+]?\d[\d.]*", setting)
+    return match.group(1) if match else "variants"
+
+
+def default_comparisons(groups: list[RunGroup]) -> list[Comparison]:
+    """The comparisons a reader asks for, per experiment: FoG vs METRA; all methods at their default
+    setting (the baselines); and each method beside each family of its settings (``alpha0.5``,
+    ``alpha0.8`` -> the alpha ablation), with the method's default setting as the reference."""
+    comparisons: list[Comparison] = []
+    for experiment in dict.fromkeys(group.experiment for group in groups):
+        mine = [number for number, group in enumerate(groups) if group.experiment == experiment]
+        before = len(comparisons)
+        defaults = {groups[n].method: n for n in mine if groups[n].setting == "default"}
+        if "fog" in defaults and "metra" in defaults:
+            comparisons.append(Comparison(f"{experiment}: FoG vs METRA", [defaults["fog"], defaults["metra"]]))
+        if len(defaults) > 2 or (len(defaults) == 2 and set(defaults) != {"fog", "metra"}):
+            comparisons.append(Comparison(f"{experiment}: methods", list(defaults.values())))
+        families: dict[tuple[str, str], list[int]] = {}
+        for number in mine:
+            group = groups[number]
+            if group.setting != "default":
+                families.setdefault((group.method, _setting_family(group.setting)), []).append(number)
+        for (method, family), members in families.items():
+            reference = [defaults[method]] if method in defaults else []
+            title = f"{experiment}: {method} {family}" + (" ablation" if family != "variants" else "")
+            comparisons.append(Comparison(title, reference + members))
+        if len(comparisons) == before:
+            comparisons.append(Comparison(experiment, mine))  # a lone group, or methods without a default
+    return comparisons
+
+
+def parse_comparison(text: str, groups: list[RunGroup]) -> Comparison:
+    """``"TITLE=label,label,..."`` (labels as the report's tables write them: ``fog``, ``fog/alpha0.5``) ->
+    a :class:`Comparison`; a label that matches no group is an error that lists the labels there are."""
+    title, sep, labels = text.partition("=")
+    if not sep or not title.strip() or not labels.strip():
+        raise ConfigError("", f"--compare {text!r}: write TITLE=label,label (e.g. 'alpha=fog,fog/alpha0.5')")
+    members = []
+    for label in (item.strip() for item in labels.split(",")):
+        matches = [n for n, group in enumerate(groups) if label in (group.label, f"{group.experiment}:{group.label}")]
+        if not matches:
+            known = sorted({f"{group.experiment}:{group.label}" for group in groups})
+            raise ConfigError("", f"--compare {text!r}: no runs labelled {label!r}; labels here: {', '.join(known)}")
+        members += [n for n in matches if n not in members]
+    return Comparison(title.strip(), members)
+
+
+def curves_figure(groups: list[RunGroup], curves: Curves, path: str | Path, title: str | None = None) -> Path | None:
+    """One panel per main metric: each group's mean over seeds against env steps, ± std shaded; the
+    legend sits below the panels, not over the curves."""
+    if not curves or not any(any(per_group) for per_group in curves.values()):
         return None
-    figure = Figure(figsize=(4.5 * len(curves), 3.6))
+    legend_rows = (len(groups) - 1) // 4 + 1
+    height = 3.6 + 0.22 * legend_rows  # inches: the panels, then the legend's rows below them
+    figure = Figure(figsize=(max(4.5 * len(curves), 6.0), height))
     FigureCanvasAgg(figure)
     for index, (metric, per_group) in enumerate(curves.items()):
         axis = figure.add_subplot(1, len(curves), index + 1)
@@ -250,14 +316,23 @@ def curves_figure(groups: list[RunGroup], curves: Curves, path: str | Path) -> P
             steps = np.array(sorted(curve))
             mean = np.array([curve[step].mean() for step in steps])
             std = np.array([curve[step].std() for step in steps])
-            axis.plot(steps, mean, color=f"C{number % 10}", label=f"{group.experiment} {group.label} ({len(group.reports)} seeds)")
+            axis.plot(steps, mean, color=f"C{number % 10}", label=f"{group.label} ({len(group.reports)} seeds)")
             axis.fill_between(steps, mean - std, mean + std, color=f"C{number % 10}", alpha=0.2)
         axis.set_xlabel("env steps")
         axis.set_title(MAIN_METRICS[metric], fontsize=9)
-    figure.axes[0].legend(fontsize=7)
-    figure.tight_layout()
+    handles, labels = figure.axes[0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8, frameon=False)
+    if title:
+        figure.suptitle(title, fontsize=10)
+    figure.tight_layout(rect=(0, (0.22 * legend_rows + 0.05) / height, 1, 1))
     figure.savefig(path, dpi=90, format="png")
     return Path(path)
+
+
+def comparison_curves(curves: Curves, comparison: Comparison) -> Curves:
+    """The curves of a comparison's groups only (metrics none of them has are left out)."""
+    picked = {metric: [per_group[n] for n in comparison.members] for metric, per_group in curves.items()}
+    return {metric: per_group for metric, per_group in picked.items() if any(per_group)}
 
 
 def last_evaluations_mean(rows: list[dict[str, Any]], metric: str, count: int = LAST_EVALUATIONS) -> float | None:
@@ -353,11 +428,16 @@ def robust_table(summary: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, Path, Path | None]:
+def write_report(
+    root: str | Path, out: str | Path | None = None, compare: list[str] | None = None
+) -> tuple[str, Path, Path | None]:
     """Collect the runs under ``root`` and write the markdown report and its figure.
 
     :param root: a folder of run folders (a sweep's output, or ``runs/``).
     :param out: the markdown file (default ``root/report.md``); the figure goes beside it as ``.png``.
+    :param compare: the learning-curve figures to draw, each ``"TITLE=label,label"`` (see
+        :func:`parse_comparison`); default :func:`default_comparisons`. One figure per comparison,
+        ``<stem>_curves_<title>.png`` beside the markdown file.
     :return: the markdown text, its path and the figure's path (``None`` without metrics to plot).
     :raises FileNotFoundError: no training ``metrics.json`` under ``root``.
     """
@@ -365,6 +445,7 @@ def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, 
     if not reports:
         raise FileNotFoundError(f"no training metrics.json under {root} (finished runs of sb3-fog train or sweep write one)")
     groups = group_reports(reports)
+    comparisons = [parse_comparison(text, groups) for text in compare] if compare else default_comparisons(groups)
     markdown_path = Path(out) if out is not None else Path(root) / "report.md"
     markdown_path.parent.mkdir(parents=True, exist_ok=True)
     figure_path = bar_figure(groups, markdown_path.with_suffix(".png"))
@@ -394,11 +475,14 @@ def write_report(root: str | Path, out: str | Path | None = None) -> tuple[str, 
         (markdown_path.parent / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     curves = evaluation_curves(groups)
     if curves:
-        curves_path = curves_figure(groups, curves, markdown_path.with_name(markdown_path.stem + "_curves.png"))
         text += ["", "## During training", "", "Periodic evaluations (`eval/evaluations.jsonl`), mean ± std over the seeds "
                  "that all evaluated at that step.", "", curves_table(groups, curves)]
-        if curves_path is not None:
-            text += ["", f"![learning curves]({curves_path.name})"]
+        for comparison in comparisons:
+            name = f"{markdown_path.stem}_curves_{comparison.slug}.png"
+            members = [groups[n] for n in comparison.members]
+            drawn = curves_figure(members, comparison_curves(curves, comparison), markdown_path.with_name(name), comparison.title)
+            if drawn is not None:
+                text += ["", f"### {comparison.title}", "", f"![{comparison.title}]({drawn.name})"]
     if skipped:
         text += ["", f"Skipped {len(skipped)} metrics.json without a training config (e.g. from `sb3-fog eval`)."]
     markdown = "\n".join(text) + "\n"

@@ -35,7 +35,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog.callbacks import SkillEvaluationCallback
 from sb3_fog.envs import LAYOUTS
-from sb3_fog.evaluation import evaluate_skills
+from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.experiments.builders import (
     build_eval_env,
     build_model,
@@ -52,7 +52,8 @@ from sb3_fog.experiments.checkpoints import (
     write_json_atomically,
     write_text_atomically,
 )
-from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, config_from_dict, dump_config, plain
+from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, dump_config, plain
+from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
 from sb3_fog.experiments.validation import budget_timesteps
@@ -314,20 +315,25 @@ def _evaluation_callbacks(config: ExperimentConfig, eval_env: Any, out: Path) ->
     ]
 
 
-def _final_report(
-    config: ExperimentConfig, model: Any, eval_env: Any, out: Path, budget: int, provenance: dict[str, Any] | None
-) -> dict[str, Any]:
-    layout = LAYOUTS[config.env.id]
+def evaluate_as_configured(config: ExperimentConfig, model: Any, eval_env: Any) -> SkillEvaluation:
+    """The evaluation a run's config asks for (its skills, region and seed), as the final report does."""
     region = eval_region(config)
-    evaluation = evaluate_skills(
+    return evaluate_skills(
         model,
         eval_env,
         n_skills=config.eval.n_skills,
-        layout=layout,
+        layout=LAYOUTS[config.env.id],
         region=region,
         seed=eval_seed(config),
         safe_region=region,
     )
+
+
+def _final_report(
+    config: ExperimentConfig, model: Any, eval_env: Any, out: Path, budget: int, provenance: dict[str, Any] | None
+) -> dict[str, Any]:
+    layout = LAYOUTS[config.env.id]
+    evaluation = evaluate_as_configured(config, model, eval_env)
     figure = plot_skill_trajectories(
         evaluation,
         layout,

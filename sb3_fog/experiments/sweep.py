@@ -51,13 +51,13 @@ from sb3_fog.experiments.config import (
     ConfigError,
     ExperimentConfig,
     apply_overrides,
-    config_from_dict,
     load_yaml,
     parse_assignment,
     plain,
     read_dataclass,
     resolve_profile,
 )
+from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import RunLockedError, is_locked
 from sb3_fog.experiments.validation import SAFE_NAME
 

@@ -9,7 +9,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 
-from sb3_fog.fog.policies import MetraPolicy
+from sb3_fog.metra.policies import MetraPolicy
 from sb3_fog.wrappers.score_reward import ScoreReward
 
 

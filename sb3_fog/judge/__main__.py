@@ -39,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    from sb3_fog.evaluate import load_model  # the class each file was saved with (FoG, METRA, ...)
+    from sb3_fog.saved_models import load_model  # the class each file was saved with (FoG, METRA, ...)
 
     names = [name for name, _ in args.model]
     if len(names) != 2 or len(set(names)) != 2:

@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium.envs.registration import EnvSpec, WrapperSpec
 
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics
+from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores.base import Score
 from sb3_fog.skills import DiscreteSkills, SkillSpace, make_skill_space
@@ -19,8 +20,10 @@ from sb3_fog.wrappers.skill_reward import SkillReward
 from sb3_fog.wrappers.state_normalization import StateNormalization
 from sb3_fog.wrappers.state_scoring import StateScoring
 
-#: Hidden widths of the default phi of a wrapper without intrinsic reward: it is never trained or read.
+#: Hidden widths (and, on frames, conv widths) of the default phi of a wrapper without intrinsic
+#: reward: it is never trained or read, and one conv layer fits frames of any size from 4 x 4.
 PLACEHOLDER_PHI_ARCH = (8,)
+PLACEHOLDER_CNN_CHANNELS = (8,)
 
 
 class FoGWrapper(SkillReward):
@@ -69,6 +72,8 @@ class FoGWrapper(SkillReward):
     :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
     :param train_phi: train phi online (the stock-SAC path); off without ``intrinsic_reward``.
     :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
+    :param phi_cnn_channels: conv widths of the default phi's CNN on frames (METRA's 48-96-192-384
+        need frames of at least 64 x 64; e.g. ``(16, 32, 64)`` for 32 x 32).
     :param phi_learning_rate: Adam learning rate of the default phi and lambda.
     :param phi_batch_size: minibatch size of online phi steps.
     :param phi_buffer_size: recent transitions kept for online phi steps (default: 100,000 states,
@@ -95,6 +100,7 @@ class FoGWrapper(SkillReward):
         phi: MetraPhi | None = None,
         train_phi: bool = True,
         phi_net_arch: Sequence[int] = (256, 256),
+        phi_cnn_channels: Sequence[int] = METRA_CNN_CHANNELS,
         phi_learning_rate: float = 1e-4,
         phi_batch_size: int = 256,
         phi_buffer_size: int | None = None,
@@ -118,7 +124,10 @@ class FoGWrapper(SkillReward):
         if phi is None:
             state_shape = inner.get_wrapper_attr("state_shape")
             net_arch = phi_net_arch if intrinsic_reward else PLACEHOLDER_PHI_ARCH
-            phi = MetraPhi(state_shape, skills.dim, net_arch=net_arch, learning_rate=phi_learning_rate).to(device)
+            channels = phi_cnn_channels if intrinsic_reward else PLACEHOLDER_CNN_CHANNELS
+            phi = MetraPhi(
+                state_shape, skills.dim, net_arch=net_arch, learning_rate=phi_learning_rate, cnn_channels=channels
+            ).to(device)
         super().__init__(
             inner,
             phi,
@@ -164,8 +173,9 @@ class FoGWrapper(SkillReward):
         statistics = kwargs["state_normalization"]
         if isinstance(statistics, StateStatistics):
             kwargs["state_normalization"] = {"mean": list(statistics.mean), "std": list(statistics.std)}
-        if isinstance(kwargs["phi_net_arch"], tuple):
-            kwargs["phi_net_arch"] = list(kwargs["phi_net_arch"])
+        for key in ("phi_net_arch", "phi_cnn_channels"):
+            if isinstance(kwargs[key], tuple):
+                kwargs[key] = list(kwargs[key])
         return kwargs
 
     @property

@@ -22,10 +22,11 @@ import os
 import tempfile
 from typing import TYPE_CHECKING, Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium import spaces, utils
+from gymnasium import utils
 
+from sb3_fog.envs.frame_stack import FrameStack
+from sb3_fog.envs.mujoco_env import WrappedMujocoEnv
 from sb3_fog.envs.pixel.floors import CHEETAH_FLOOR, HUMANOID_FLOOR, QUADRUPED_FLOOR, Floor
 from sb3_fog.envs.pixel.models import (
     ANCHOR_BODY,
@@ -36,58 +37,19 @@ from sb3_fog.envs.pixel.models import (
     paint_floor,
     pixel_model_xml,
 )
-from sb3_fog.envs.rendering import CameraRenderer, import_mujoco
+from sb3_fog.envs.rendering import CameraRenderer
 
 if TYPE_CHECKING:
     import mujoco
     from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 
-class FrameStack:
-    """The last ``n_frames`` frames, oldest first, concatenated along the channel axis.
-
-    Example::
-
-        >>> stack = FrameStack(n_frames=3, height=2, width=2)
-        >>> first = stack.reset(np.zeros((2, 2, 3), np.uint8))
-        >>> stacked = stack.push(np.full((2, 2, 3), 7, np.uint8))
-        >>> stacked.shape, stacked[0, 0].tolist()
-        ((2, 2, 9), [0, 0, 0, 0, 0, 0, 7, 7, 7])
-
-    :param n_frames: how many frames to keep.
-    :param height: frame height.
-    :param width: frame width.
-    :param channels: channels per frame.
-    """
-
-    def __init__(self, n_frames: int, height: int, width: int, channels: int = 3) -> None:
-        if n_frames < 1:
-            raise ValueError(f"n_frames must be >= 1, got {n_frames}")
-        self.channels = channels
-        self._frames = np.zeros((height, width, channels * n_frames), dtype=np.uint8)
-
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """The shape of the stacked observation."""
-        return self._frames.shape  # type: ignore[return-value]
-
-    def reset(self, frame: np.ndarray) -> np.ndarray:
-        """Fill the stack with ``frame``; returns a copy of the stack."""
-        self._frames[:] = np.tile(frame, (1, 1, self._frames.shape[-1] // self.channels))
-        return self._frames.copy()
-
-    def push(self, frame: np.ndarray) -> np.ndarray:
-        """Drop the oldest frame and append ``frame``; returns a copy of the stack."""
-        self._frames[..., : -self.channels] = self._frames[..., self.channels :]
-        self._frames[..., -self.channels :] = frame
-        return self._frames.copy()
-
-
-class PixelMujocoEnv(gym.Env[np.ndarray, np.ndarray], utils.EzPickle):
+class PixelMujocoEnv(WrappedMujocoEnv):
     """Base class: a Gymnasium MuJoCo env observed through stacked frames of a tracking camera.
 
     Subclasses say which model (``asset``), base env (:meth:`_make_base`), floor, camera and state
-    keys to use.
+    keys to use. Action repeat, frame stacking, ``render()`` and the rest are
+    :class:`~sb3_fog.envs.mujoco_env.WrappedMujocoEnv`'s.
 
     :param floor: the floor (default: the env's ``default_floor``).
     :param camera: the tracking camera (default: the env's ``default_camera``).
@@ -99,7 +61,6 @@ class PixelMujocoEnv(gym.Env[np.ndarray, np.ndarray], utils.EzPickle):
     :param base_kwargs: passed to the base env (e.g. ``frame_skip``, ``reset_noise_scale``).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 10}
     #: Gymnasium's model file.
     asset: ClassVar[str]
     default_floor: ClassVar[Floor]
@@ -108,6 +69,9 @@ class PixelMujocoEnv(gym.Env[np.ndarray, np.ndarray], utils.EzPickle):
     state_keys: ClassVar[tuple[str, ...]] = ("x_position", "y_position", "z_position")
     #: Arguments of the base env that this env fixes (no early termination, cheap state observations).
     base_defaults: ClassVar[dict[str, Any]] = {}
+    # The camera tracks the centre of mass (mj_comPos places it) and the puppet's string is a tendon
+    # (mj_tendon draws it where the bodies are).
+    kinematics_stages = ("mj_kinematics", "mj_comPos", "mj_tendon", "mj_camlight")
 
     def __init__(
         self,
@@ -123,23 +87,13 @@ class PixelMujocoEnv(gym.Env[np.ndarray, np.ndarray], utils.EzPickle):
         utils.EzPickle.__init__(self, floor, camera, action_repeat, frame_stack, width, height, render_mode, **base_kwargs)
         if not hasattr(type(self), "asset"):
             raise TypeError(f"{type(self).__name__} is a base class: use one of its subclasses (e.g. PixelCheetahEnv)")
-        if action_repeat < 1:
-            raise ValueError(f"action_repeat must be >= 1, got {action_repeat}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.floor = floor if floor is not None else self.default_floor
         self.camera = camera if camera is not None else self.default_camera
-        self.action_repeat = int(action_repeat)
-        self.render_mode = render_mode
-        self._mujoco = import_mujoco()  # picks the GL backend before Gymnasium imports mujoco
-        self.base = self._build_base({**self.base_defaults, **base_kwargs})
-        paint_floor(self.base.model, self.floor)
-        self._renderer = CameraRenderer(self.base.model, CAMERA, width=width, height=height)
+        self.frame_stack = frame_stack
+        self._base_kwargs = {**self.base_defaults, **base_kwargs}
+        super().__init__(action_repeat, render_mode, width, height)
+        self._renderer = self._make_renderer()  # now, so that a missing GL backend shows at once
         self._torso = self.base.model.body(self.camera.body).id
-        self._stack = FrameStack(frame_stack, height, width)
-        self.observation_space = spaces.Box(0, 255, shape=self._stack.shape, dtype=np.uint8)
-        self.action_space = self.base.action_space
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
     # --- what subclasses provide -------------------------------------------------------------------
     def _make_base(self, xml_file: str, **kwargs: Any) -> MujocoEnv:
@@ -159,96 +113,22 @@ class PixelMujocoEnv(gym.Env[np.ndarray, np.ndarray], utils.EzPickle):
             "z_position": float(self.base.data.xpos[self._torso, 2]),
         }
 
-    def _before_base_step(self) -> None:
-        """Called before each base-env step (the puppet moves its anchor here)."""
-
-    def _after_state_set(self) -> None:
-        """Called after reset and :meth:`set_state`."""
-
     # --- the env -----------------------------------------------------------------------------------
-    def _build_base(self, kwargs: dict[str, Any]) -> MujocoEnv:
+    def _build_base(self) -> MujocoEnv:
         xml = pixel_model_xml(self.asset, self.floor, self.camera, self._puppet())
         # Gymnasium's MujocoEnv loads its model from a file; the file is only read while it is built.
         handle, path = tempfile.mkstemp(prefix="sb3_fog_", suffix=".xml")
         try:
             with os.fdopen(handle, "w") as file:
                 file.write(xml)
-            return self._make_base(path, **kwargs)
+            base = self._make_base(path, **self._base_kwargs)
         finally:
             os.unlink(path)
+        paint_floor(base.model, self.floor)  # before a renderer uploads the texture
+        return base
 
-    @property
-    def dt(self) -> float:
-        """Simulated seconds per step (the base env's ``dt`` times the action repeat)."""
-        return float(self.base.dt) * self.action_repeat
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        """The MuJoCo model (the base env's)."""
-        return self.base.model
-
-    @property
-    def data(self) -> mujoco.MjData:
-        """The MuJoCo data (the base env's)."""
-        return self.base.data
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
-        super().reset(seed=seed)
-        self.base.reset(seed=seed)
-        self._after_state_set()
-        observation = self._stack.reset(self.render_frame())
-        return observation, self._info()
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != self.action_space.shape:
-            raise ValueError(f"{type(self).__name__} takes actions of shape {self.action_space.shape}, got {action.shape}")
-        total_reward, terminated = 0.0, False
-        for _ in range(self.action_repeat):
-            self._before_base_step()
-            _, reward, terminated, _, _ = self.base.step(action)
-            total_reward += float(reward)
-            if terminated:  # only when a caller turned early termination back on
-                break
-        observation = self._stack.push(self.render_frame())
-        info = self._info()
-        info["task_reward_base"] = total_reward
-        return observation, total_reward, bool(terminated), False, info
-
-    def render_frame(self) -> np.ndarray:
-        """Render the current state (a ``(height, width, 3)`` uint8 frame), whatever ``render_mode`` is."""
-        self._sync_kinematics()
-        return self._renderer.render(self.base.data)
-
-    def render(self) -> np.ndarray | None:
-        """The current frame when ``render_mode="rgb_array"``; ``None`` otherwise."""
-        if self.render_mode != "rgb_array":
-            gym.logger.warn(f"{type(self).__name__}.render() needs render_mode='rgb_array' (got {self.render_mode!r})")
-            return None
-        return self.render_frame()
-
-    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Set joint positions and velocities (the next observation, and :meth:`render_frame` now, show it)."""
-        self.base.set_state(np.asarray(qpos, dtype=np.float64), np.asarray(qvel, dtype=np.float64))
-        self._after_state_set()
-
-    def close(self) -> None:
-        renderer = getattr(self, "_renderer", None)
-        if renderer is not None:
-            renderer.close()
-        base = getattr(self, "base", None)
-        if base is not None:
-            base.close()
-
-    def _sync_kinematics(self) -> None:
-        # After mj_step, positions are integrated but body poses still belong to the previous substep.
-        # Recompute only the kinematics (not mj_forward, which would also change the solver's warm start
-        # and so the physics) so that the frame shows the state that info reports.
-        mujoco, model, data = self._mujoco, self.base.model, self.base.data
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_tendon(model, data)
-        mujoco.mj_camlight(model, data)
+    def _make_renderer(self) -> CameraRenderer:
+        return CameraRenderer(self.base.model, CAMERA, width=self.width, height=self.height)
 
     def _info(self) -> dict[str, Any]:
         named = self._named_state()

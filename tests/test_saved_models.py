@@ -9,7 +9,7 @@ from stable_baselines3 import SAC
 
 from sb3_fog import FoGWrapper
 from sb3_fog.envs import LAYOUTS
-from sb3_fog.evaluate import main, named_region
+from sb3_fog.saved_models import main, named_region
 
 
 def short_env(env_id, skill_dim, steps=20):
@@ -94,7 +94,7 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
     from conftest import tiny_fog
 
     from sb3_fog import METRA, FoGWrapper
-    from sb3_fog.evaluate import detect_algorithm, load_model
+    from sb3_fog.saved_models import detect_algorithm, load_model
 
     tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), algorithm=METRA).save(tmp_path / "metra.zip")
     assert detect_algorithm(tmp_path / "metra.zip") == "metra"

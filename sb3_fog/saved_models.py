@@ -1,10 +1,13 @@
-"""Evaluate a saved skill-discovery model: metrics, a figure of its skills and a video.
+"""Saved model files: which algorithm a file holds, loading it, and evaluating it (the ``sb3-fog
+eval`` command line): metrics, a figure of its skills and a video. The library's evaluation, for a
+model in memory, is :mod:`sb3_fog.evaluation` (:func:`sb3_fog.evaluate_skills`).
 
-Usage::
+Usage (``sb3-fog eval`` takes the same arguments, and reads them from the run's config when the
+model lies in a run folder)::
 
-    python -m sb3_fog.evaluate fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
-    python -m sb3_fog.evaluate fog_ant.zip --env sb3_fog/Ant-v0 --region north --score ant_north
-    python -m sb3_fog.evaluate sac_point.zip --env sb3_fog/PointNav-v0 --algo sac --skill-dim 2
+    python -m sb3_fog.saved_models fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
+    python -m sb3_fog.saved_models fog_ant.zip --env sb3_fog/Ant-v0 --region north --score ant_north
+    python -m sb3_fog.saved_models sac_point.zip --env sb3_fog/PointNav-v0 --algo sac --skill-dim 2
 
 It loads the model (``FoG`` / ``METRA`` / SB3 ``SAC``, on the CPU), rolls out ``--n-skills``
 deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to ``--out``:
@@ -41,7 +44,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from sb3_fog.cli_errors import reported_errors
 from sb3_fog.envs import layout_of
 from sb3_fog.envs.rendering import make_env
-from sb3_fog.envs.statistics import StateStatistics, preset_statistics
+from sb3_fog.envs.statistics import StateStatistics, preset_statistics, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fr_sac import FRSAC
 from sb3_fog.plotting import plot_skill_trajectories
@@ -258,6 +261,7 @@ def _write_video(
         return record_skill_video(
             model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n,
             skill_space=env.get_wrapper_attr("skill_space"), seed=seed,
+            state_normalization=state_normalization_of(env),  # the states the evaluation fed the policy
         )
     except RenderingUnavailable as error:
         print(f"video skipped: {error}", file=sys.stderr)
@@ -266,7 +270,7 @@ def _write_video(
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m sb3_fog.evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="python -m sb3_fog.saved_models", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("model", help="the saved model (.zip)")
     parser.add_argument("--env", required=True, help="registered env id, e.g. sb3_fog/HalfCheetah-v0")

@@ -1,0 +1,213 @@
+"""``sb3-fog gallery``: one self-contained HTML page of a run's skills, checked as text and in headless Chromium."""
+
+from __future__ import annotations
+
+import base64
+import io
+import shutil
+from html.parser import HTMLParser
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from sb3_fog.evaluation import evaluate_skills, rollout_skills
+from sb3_fog.experiments.builders import eval_seed
+from sb3_fog.experiments.cli import main
+from sb3_fog.experiments.runner import load_run_config
+from sb3_fog.gallery import AnimationSettings, evaluation_env, load_run_model, render_env_factory
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+TINY = CONFIGS / "tiny_point.yaml"
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+HOSTILE = "<script>alert('description')</script>"
+HOSTILE_FOLDER = "<img src=x onerror=alert(1)>"  # a run folder's name is shown on the page too
+CHEETAH = [  # tiny_point's budget and networks on HalfCheetah: 2 epochs of 8 x 20 steps, preset-normalised states
+    "--set", "name=tiny_cheetah", "--set", "env.id=sb3_fog/HalfCheetah-v0", "--set", "env.kwargs={max_episode_steps: 20}",
+    "--set", "env.skill_dim=4", "--set", "env.state_normalization=preset", "--set", "score.name=halfcheetah_not_flipped",
+    "--set", "score.kwargs={}", "--set", "eval.region=null", "--set", "eval.every=160", "--set", "epochs=2",
+    "--set", "algo_kwargs.learning_starts=100",
+]
+
+
+class Page(HTMLParser):
+    """The parts of a page the tests read: images, cards and section ids."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.images: list[dict[str, str | None]] = []
+        self.cards: list[str | None] = []
+        self.ids: set[str] = set()
+        self.tags: set[str] = set()
+        self.feed(text)
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        attributes = dict(attrs)
+        self.tags.add(tag)
+        if attributes.get("id"):
+            self.ids.add(str(attributes["id"]))
+        if tag == "img":
+            self.images.append(attributes)
+        if tag == "figure" and "card" in (attributes.get("class") or "").split():
+            self.cards.append(attributes.get("data-skill"))
+
+
+@pytest.fixture(scope="module")
+def cheetah_run(tmp_path_factory) -> Path:
+    run = tmp_path_factory.mktemp("runs") / "cheetah"
+    assert main(["train", str(TINY), "--out", str(run), *CHEETAH]) == 0
+    return run
+
+
+@pytest.fixture(scope="module")
+def point_run(tmp_path_factory) -> Path:
+    run = tmp_path_factory.mktemp("runs") / HOSTILE_FOLDER
+    assert main(["train", str(TINY), "--out", str(run), "--set", f"description={HOSTILE}", "--set", "epochs=2"]) == 0
+    return run
+
+
+@pytest.fixture(scope="module")
+def cheetah_page(cheetah_run, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("gallery")
+    assert main(["gallery", str(cheetah_run / "model.zip"), "--out", str(out), "--skills", "3", "--frames", "5",
+                 "--width", "64", "--fps", "5"]) == 0
+    return out / "index.html"
+
+
+@pytest.fixture(scope="module")
+def point_page(point_run, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("gallery")
+    assert main(["gallery", str(point_run / "model.zip"), "--out", str(out)]) == 0  # the run's 8 skills
+    return out / "index.html"
+
+
+def decoded(uri: str) -> bytes:
+    return base64.b64decode(uri.split(",", 1)[1])
+
+
+def test_one_card_per_skill_with_its_animation_trajectory_and_score(cheetah_page):
+    text = cheetah_page.read_text(encoding="utf-8")
+    page = Page(text)
+    assert page.cards == ["0", "1", "2"]
+    assert list(cheetah_page.parent.iterdir()) == [cheetah_page]  # one file: every image is embedded
+    assert all(str(image["src"]).startswith("data:image/") for image in page.images)
+    animations = [image for image in page.images if image.get("class") == "anim"]
+    assert len(animations) == 3 and all(str(a["src"]).startswith("data:image/gif;base64,") for a in animations)
+    # 20 steps, at most 5 frames: every 4th step (and the first), 64 pixels wide
+    frames = iio.imread(io.BytesIO(decoded(str(animations[0]["src"]))), plugin="pillow", index=None)
+    assert frames.shape[0] == 6 and frames.shape[2] == 64
+    assert sum(image.get("class") == "trajectory" for image in page.images) == 3
+    assert sum(image.get("class") == "score" for image in page.images) == 3
+    assert "animations-missing" not in page.ids
+    # header: method, env, steps and the run's headline metrics; the skill vector is the caption
+    assert "fog on sb3_fog/HalfCheetah-v0 · 320 env steps" in text and "flip percentage" in text
+    assert text.count('class="skill">z = (') == 3
+    # the curves of eval/evaluations.jsonl (two evaluations, at 160 and 320 steps)
+    assert {"skills", "curves", "overview"} <= page.ids and 'data-metric="state_coverage"' in text
+    assert "script" not in page.tags
+
+
+def test_the_animations_replay_the_evaluation_rollouts(cheetah_run):
+    # a preset-normalised policy must see normalised states in its render env too, or it acts otherwise
+    config = load_run_config(cheetah_run)
+    model = load_run_model(cheetah_run / "model.zip", config)
+    env = evaluation_env(config)
+    seed = eval_seed(config)
+    evaluation = evaluate_skills(model, env, n_skills=2, seed=seed)
+    render_env = render_env_factory(env, config, AnimationSettings(width=32))()
+    replayed = rollout_skills(model, render_env, np.stack([t.skill for t in evaluation.trajectories]), seed=seed)
+    for original, again in zip(evaluation.trajectories, replayed, strict=True):
+        np.testing.assert_allclose(again.states, original.states)
+    render_env.close()
+    env.close()
+
+
+def test_an_env_that_cannot_render_gets_a_page_without_animations_and_a_warning(point_page, capsys):
+    text = point_page.read_text(encoding="utf-8")
+    page = Page(text)
+    assert page.cards == [str(index) for index in range(8)]  # the run's eval.n_skills
+    assert "animations-missing" in page.ids and "cannot render rgb_array frames" in text
+    assert text.count('class="missing"') == 8 and not [image for image in page.images if image.get("class") == "anim"]
+    assert sum(image.get("class") == "trajectory" for image in page.images) == 8
+
+
+def test_config_text_and_folder_names_are_escaped(point_page):
+    text = point_page.read_text(encoding="utf-8")
+    assert HOSTILE not in text and "&lt;script&gt;alert(&#x27;description&#x27;)&lt;/script&gt;" in text
+    assert HOSTILE_FOLDER not in text and "&lt;img src=x onerror=alert(1)&gt;" in text
+    assert "script" not in Page(text).tags
+
+
+def test_a_gl_backend_that_cannot_start_still_gives_the_page(cheetah_run, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
+    assert main(["gallery", str(cheetah_run / "model.zip"), "--out", str(tmp_path), "--skills", "1"]) == 0
+    assert "warning: animations skipped (RenderingBackendError" in capsys.readouterr().err
+    text = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert "animations-missing" in Page(text).ids and Page(text).cards == ["0"]
+
+
+@pytest.mark.parametrize(
+    "make, extra, message",
+    [
+        (lambda tmp, runs: tmp / "missing.zip", [], "model file not found"),
+        (lambda tmp, runs: tmp, [], "a folder: pass its model.zip"),
+        (lambda tmp, runs: _write(tmp / "model.zip", b"not a zip"), [], "not a zip file"),
+        (lambda tmp, runs: _copy(runs[0] / "model.zip", tmp / "model.zip"), [], "config.yaml not found"),
+        # a HalfCheetah model in the point run's folder
+        (lambda tmp, runs: _foreign_model(tmp, model_run=runs[0], config_run=runs[1]), [], "is the model from this run folder?"),
+        (lambda tmp, runs: runs[0] / "model.zip", ["--skills", "0"], "need at least one skill"),
+        (lambda tmp, runs: runs[0] / "model.zip", ["--width", "8"], "width >= 16"),
+    ],
+)
+def test_bad_input_is_one_clear_line(cheetah_run, point_run, tmp_path, capsys, make, extra, message):
+    model = make(tmp_path, (cheetah_run, point_run))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["gallery", str(model), "--out", str(tmp_path / "out"), *extra])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and message in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def _write(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
+def _copy(source: Path, target: Path) -> Path:
+    shutil.copyfile(source, target)
+    return target
+
+
+def _foreign_model(folder: Path, model_run: Path, config_run: Path) -> Path:
+    _copy(config_run / "config.yaml", folder / "config.yaml")
+    return _copy(model_run / "model.zip", folder / "model.zip")
+
+
+def problems_on_load(browser, path: Path) -> tuple[list[str], list[int], int, int]:
+    """Open ``path``: console errors, page errors and dialogs; image widths; cards; curves."""
+    page = browser.new_page()
+    problems: list[str] = []
+    page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
+    page.on("pageerror", lambda error: problems.append(str(error)))
+    page.on("dialog", lambda dialog: (problems.append(f"dialog: {dialog.message}"), dialog.dismiss()))
+    page.goto(path.as_uri())
+    page.wait_for_load_state("load")
+    widths = page.evaluate("Array.from(document.images).map(image => image.complete ? image.naturalWidth : 0)")
+    cards, curves = page.locator("figure.card").count(), page.locator("#curves figure.curve").count()
+    page.close()
+    return problems, widths, cards, curves
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_the_pages_load_in_headless_chromium(cheetah_page, point_page):
+    playwright = pytest.importorskip("playwright.sync_api")
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+            "--disable-sync", "--no-first-run"])
+        for path, n_cards in ((cheetah_page, 3), (point_page, 8)):
+            problems, widths, cards, curves = problems_on_load(browser, path)
+            assert problems == [] and cards == n_cards and curves > 0
+            assert len(widths) >= 2 * n_cards and min(widths) > 0  # every image decoded
+        browser.close()
