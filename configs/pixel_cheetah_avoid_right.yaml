@@ -72,7 +72,7 @@ profiles:
     # state schedule (8 x 200 steps, then 50 gradient steps of batch 256; the paper's pixel runs take
     # 200); the stand-in frame score; one torch thread. Epochs: what fits ~60 min per run here
     # (benchmarks/RESULTS.md, "Pixel skills on a CPU").
-    epochs: 150
+    epochs: 200
     env.kwargs: {width: 32, height: 32}
     score: {name: pixel_cheetah_left_floor, kwargs: {alpha: 0.0}}
     algo_kwargs.device: cpu
