@@ -2,8 +2,8 @@
 
 Usage::
 
-    sb3-fog gallery runs/halfcheetah_noflip/default-fog-seed2/model.zip --out /tmp/gallery --skills 16
-    # -> /tmp/gallery/index.html: one self-contained page (every image embedded), to open or to mail
+    sb3-fog gallery models/halfcheetah_noflip_fog/model.zip --out gallery_fog/ --skills 16
+    # -> gallery_fog/index.html: one self-contained page (every image embedded), to open or to mail
 
 or from Python::
 

@@ -1,0 +1,122 @@
+"""The CPU-sized pixel check: do skills spread from pixels at all? METRA and FoG vs a random policy.
+
+Reads two finished runs of ``configs/pixel_cheetah_avoid_right.yaml --profile cpu_small`` (32 x 32
+frames, narrow CNNs; FoG with the stand-in frame score "avoid the right area"), evaluates a random
+policy in the same evaluation env (the run's config: 48 skills, the run's evaluation seed), and writes
+the three evaluations' metrics (state coverage of the true x, the share of states and cells on the
+safe, left side) with the runs' periodic evaluations and wall time to ``--out`` (JSON), and their
+skills side by side to a figure beside it.
+
+    sb3-fog train configs/pixel_cheetah_avoid_right.yaml --profile cpu_small --out runs/pixel_cpu/fog-seed0
+    sb3-fog train configs/pixel_cheetah_avoid_right.yaml --profile cpu_small --set method=metra --out runs/pixel_cpu/metra-seed0
+    python benchmarks/pixel_cpu_check.py runs/pixel_cpu/metra-seed0 runs/pixel_cpu/fog-seed0
+
+This is a check of the pipeline's learning at ~10% of the paper's epochs and a fraction of its
+networks, not a reproduction.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import torch as th
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from sb3_fog.envs import LAYOUTS
+from sb3_fog.evaluation import SkillEvaluation
+from sb3_fog.experiments.builders import build_eval_env, build_score
+from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, evaluate_as_configured, load_run_config
+from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
+from sb3_fog.registry import ALGORITHMS
+from sb3_fog.saved_models import load_model
+
+RESULTS = Path(__file__).parent / "results" / "pixel_cpu_check.json"
+#: What the JSON keeps of each evaluation.
+KEPT = ("state_coverage", "region_share", "region_state_share", "safe_state_coverage", "mean_score", "flip_percentage")
+
+
+def cpu_model() -> str:
+    lines = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout.splitlines()
+    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("Model name")), platform.processor())
+
+
+def evaluate_run(run: Path) -> tuple[str, SkillEvaluation, dict[str, Any]]:
+    """Evaluate a finished run's model as its config says; also return what the run recorded."""
+    config = load_run_config(run)
+    model = load_model(run / "model.zip", config.method if config.method in ALGORITHMS else None)
+    env = build_eval_env(config, build_score(config.score, seed=config.seed))
+    try:
+        evaluation = evaluate_as_configured(config, model, env)
+    finally:
+        env.close()
+    recorded = json.loads((run / METRICS_FILE).read_text(encoding="utf-8"))
+    lines = (run / EVALUATIONS_FILE).read_text(encoding="utf-8").splitlines() if (run / EVALUATIONS_FILE).is_file() else []
+    periodic = [json.loads(line) for line in lines if line.strip()]
+    facts = {
+        "run": str(run),
+        "method": config.method,
+        "seed": config.seed,
+        "env_steps": recorded["total_timesteps"],
+        "wall_clock_min": recorded["wall_clock_s"] / 60.0,
+        "recorded_final": {key: recorded["metrics"].get(key) for key in KEPT},
+        "periodic": [{"timesteps": row["timesteps"], **{key: row.get(key) for key in KEPT}} for row in periodic],
+    }
+    return config.method.upper() if config.method == "metra" else "FoG", evaluation, facts
+
+
+def evaluate_random(run: Path) -> SkillEvaluation:
+    """Uniform random actions in the evaluation env of ``run``'s config (same skills, seeds, frames)."""
+    config = load_run_config(run)
+    env = build_eval_env(config, build_score(config.score, seed=config.seed))
+    try:
+        return evaluate_as_configured(config, None, env)
+    finally:
+        env.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path, help="finished run folders (METRA, FoG)")
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    panels: list[tuple[str, SkillEvaluation]] = [("random", evaluate_random(args.runs[0]))]
+    report: dict[str, Any] = {"cpu": cpu_model(), "torch_threads": 1, "runs": {}, "final": {}}
+    report["final"]["random"] = {key: panels[0][1].metrics().get(key) for key in KEPT}
+    for run in args.runs:
+        label, evaluation, facts = evaluate_run(run)
+        panels.append((label, evaluation))
+        report["runs"][label] = facts
+        report["final"][label] = {key: evaluation.metrics().get(key) for key in KEPT}
+    config = load_run_config(args.runs[0])
+    report["setting"] = {
+        "env": config.env.id,
+        "env_kwargs": config.env.kwargs,
+        "score": config.score.name if config.score else None,
+        "epochs": config.epochs,
+        "algo_kwargs": config.algo_kwargs,
+        "eval": {"n_skills": config.eval.n_skills, "region": config.eval.region},
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2, default=str) + "\n", encoding="utf-8")
+    figure = Figure(figsize=(5.5 * len(panels), 5.0))
+    FigureCanvasAgg(figure)
+    for index, (label, evaluation) in enumerate(panels):
+        axis = figure.add_subplot(1, len(panels), index + 1)
+        plot_skill_trajectories(evaluation, LAYOUTS[config.env.id], axis=axis,
+                                title=f"{label}\n{evaluation_summary(evaluation)}")
+    figure.tight_layout()
+    figure.savefig(args.out.with_suffix(".png"), dpi=80)
+    for label, metrics in report["final"].items():
+        print(f"{label:>7}: " + ", ".join(f"{key} {value:.3g}" for key, value in metrics.items() if value is not None))
+    print(f"wrote {args.out} and {args.out.with_suffix('.png')}")
+
+
+if __name__ == "__main__":
+    main()
