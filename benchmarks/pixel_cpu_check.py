@@ -30,11 +30,8 @@ from matplotlib.figure import Figure
 
 from sb3_fog.envs import LAYOUTS
 from sb3_fog.evaluation import SkillEvaluation
-from sb3_fog.experiments.builders import build_eval_env, build_score
-from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, evaluate_as_configured, load_run_config
+from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, evaluate_run_folder, load_run_config
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
-from sb3_fog.registry import ALGORITHMS
-from sb3_fog.saved_models import load_model
 
 RESULTS = Path(__file__).parent / "results" / "pixel_cpu_check.json"
 #: What the JSON keeps of each evaluation.
@@ -48,13 +45,7 @@ def cpu_model() -> str:
 
 def evaluate_run(run: Path) -> tuple[str, SkillEvaluation, dict[str, Any]]:
     """Evaluate a finished run's model as its config says; also return what the run recorded."""
-    config = load_run_config(run)
-    model = load_model(run / "model.zip", config.method if config.method in ALGORITHMS else None)
-    env = build_eval_env(config, build_score(config.score, seed=config.seed))
-    try:
-        evaluation = evaluate_as_configured(config, model, env)
-    finally:
-        env.close()
+    config, _, evaluation = evaluate_run_folder(run)
     recorded = json.loads((run / METRICS_FILE).read_text(encoding="utf-8"))
     lines = (run / EVALUATIONS_FILE).read_text(encoding="utf-8").splitlines() if (run / EVALUATIONS_FILE).is_file() else []
     periodic = [json.loads(line) for line in lines if line.strip()]
@@ -70,23 +61,14 @@ def evaluate_run(run: Path) -> tuple[str, SkillEvaluation, dict[str, Any]]:
     return config.method.upper() if config.method == "metra" else "FoG", evaluation, facts
 
 
-def evaluate_random(run: Path) -> SkillEvaluation:
-    """Uniform random actions in the evaluation env of ``run``'s config (same skills, seeds, frames)."""
-    config = load_run_config(run)
-    env = build_eval_env(config, build_score(config.score, seed=config.seed))
-    try:
-        return evaluate_as_configured(config, None, env)
-    finally:
-        env.close()
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path, help="finished run folders (METRA, FoG)")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     th.set_num_threads(1)
-    panels: list[tuple[str, SkillEvaluation]] = [("random", evaluate_random(args.runs[0]))]
+    # uniform random actions in the first run's evaluation env (same skills, seeds, frames)
+    panels: list[tuple[str, SkillEvaluation]] = [("random", evaluate_run_folder(args.runs[0], random_actions=True)[2])]
     report: dict[str, Any] = {"cpu": cpu_model(), "torch_threads": 1, "runs": {}, "final": {}}
     report["final"]["random"] = {key: panels[0][1].metrics().get(key) for key in KEPT}
     for run in args.runs:

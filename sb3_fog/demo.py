@@ -101,10 +101,7 @@ def evaluate_pretrained(name: str, models_dir: Path = MODELS_DIR) -> tuple[str, 
     """Evaluate one committed model as its run's config says (48 skills, the run's seed); return
     a label (method, seed, steps) and the evaluation."""
     # Imported here: the point demo needs none of the experiment machinery.
-    from sb3_fog.experiments.builders import build_eval_env, build_score
-    from sb3_fog.experiments.runner import evaluate_as_configured, load_run_config
-    from sb3_fog.registry import ALGORITHMS
-    from sb3_fog.saved_models import load_model
+    from sb3_fog.experiments.runner import evaluate_run_folder
 
     run = models_dir / name
     if not (run / "model.zip").is_file():
@@ -112,14 +109,7 @@ def evaluate_pretrained(name: str, models_dir: Path = MODELS_DIR) -> tuple[str, 
             f"{run / 'model.zip'} not found: the trained models live in the repository's models/ folder "
             "(a clone of sb3_fog has them; a wheel does not)"
         )
-    config = load_run_config(run)
-    # The run's method names the class (files saved before the class was recorded load as FoG otherwise).
-    model = load_model(run / "model.zip", config.method if config.method in ALGORITHMS else None)
-    env = build_eval_env(config, build_score(config.score, seed=config.seed))
-    try:
-        evaluation = evaluate_as_configured(config, model, env)
-    finally:
-        env.close()
+    config, model, evaluation = evaluate_run_folder(run)
     return f"{type(model).__name__}, seed {config.seed}, {model.num_timesteps:,} steps", evaluation
 
 

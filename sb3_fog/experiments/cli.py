@@ -35,7 +35,7 @@ from sb3_fog.experiments.config import ConfigError, load_yaml
 from sb3_fog.experiments.export import ExportError, export_results
 from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
-from sb3_fog.experiments.registry import METHODS
+from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.report import write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
@@ -43,7 +43,7 @@ from sb3_fog.experiments.validation import budget_timesteps
 from sb3_fog.gallery import GalleryError
 from sb3_fog.gallery import add_arguments as add_gallery_arguments
 from sb3_fog.gallery import run_command as gallery_command
-from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS
+from sb3_fog.registry import READY_SCORES, REGIONS
 from sb3_fog.saved_models import main as evaluate_main
 
 EXIT_USAGE = 2
@@ -160,7 +160,7 @@ def _eval(argv: list[str]) -> int:
         if config.env.state_normalization is not None:
             extra["--state-normalization"] = config.env.state_normalization
         # the algorithm class by its evaluate name: METRA+ is FoG, DoDont+ is DoDont, with other scores
-        extra["--algo"] = next(name for name, cls in ALGORITHMS.items() if cls is METHODS[config.method])
+        extra["--algo"] = algorithm_name(config.method)
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
         extra["--n-skills"] = str(config.eval.n_skills)
         extra["--seed"] = str(eval_seed(config))

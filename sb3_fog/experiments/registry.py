@@ -46,6 +46,14 @@ METHODS: dict[str, type[BaseAlgorithm]] = {
     "fr_sac": ALGORITHMS["fr_sac"],
 }
 
+
+
+def algorithm_name(method: str) -> str:
+    """The name :func:`sb3_fog.saved_models.load_model` knows a config method's class by (METRA+ is
+    ``fog``, DoDont+ is ``dodont``): files saved before the class was recorded load by it."""
+    return next(name for name, cls in ALGORITHMS.items() if cls is METHODS[method])
+
+
 #: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
 SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "dodont", "dodont_plus")
 

@@ -55,9 +55,11 @@ from sb3_fog.experiments.checkpoints import (
 from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, dump_config, plain
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
+from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
 from sb3_fog.experiments.validation import budget_timesteps
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
+from sb3_fog.saved_models import load_model as load_saved_model
 
 METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"
@@ -327,6 +329,23 @@ def evaluate_as_configured(config: ExperimentConfig, model: Any, eval_env: Any) 
         seed=eval_seed(config),
         safe_region=region,
     )
+
+
+def evaluate_run_folder(run_dir: str | Path, random_actions: bool = False) -> tuple[ExperimentConfig, Any, SkillEvaluation]:
+    """Load a finished run folder's ``model.zip`` (by its config's method) and evaluate it as the
+    run's final evaluation did: its evaluation env, skills, region and seed.
+
+    :param run_dir: a run folder of ``sb3-fog train`` (``config.yaml`` and ``model.zip``).
+    :param random_actions: evaluate uniform random actions in that env instead (no model is loaded).
+    :return: the run's config, the model (``None`` with ``random_actions``) and the evaluation.
+    """
+    config = load_run_config(run_dir)
+    model = None if random_actions else load_saved_model(Path(run_dir) / "model.zip", algorithm_name(config.method))
+    env = build_eval_env(config, build_score(config.score, seed=config.seed))
+    try:
+        return config, model, evaluate_as_configured(config, model, env)
+    finally:
+        env.close()
 
 
 def _final_report(
