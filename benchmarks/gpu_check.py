@@ -7,7 +7,9 @@ Measured, in this order (the most important first), each written to the JSON as 
    steps with the policy, then 200 gradient steps of batch 256 (METRA's CNN in the actor, each Q and
    phi; 2 x 1024 heads). Collection and 50 gradient steps are timed separately (after a warm-up
    collection step and 3 warm-up gradient steps); the epoch is extrapolated as collection + 200 x
-   (seconds per gradient step). The buffer holds only what the check collects.
+   (seconds per gradient step). The buffer holds only what the check collects, in GPU memory on
+   CUDA; the CNNs run under bf16 autocast (``METRA(bf16_cnns=True)``; ``--cnn-precision fp32`` for
+   float32, which is also what a CPU without bf16 instructions gets).
 2. ``fog_pixel_N2``, ``fog_pixel_N1``, ``fog_pixel_N10``: the same with FoG, scored by CLIP ViT-L-14
    with RANDOM weights (they time as the real ones), bf16, on every N-th frame of every env,
    batched across the 8 envs by ``VecStateScoring``. One FoG model serves all strides (the stride is
@@ -77,6 +79,7 @@ from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402
 from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
 from sb3_fog.envs.pixel import PIXEL_CHEETAH_ID  # noqa: E402
 from sb3_fog.envs.rendering import backend_available  # noqa: E402
+from sb3_fog.metra.policies import cpu_has_bf16  # noqa: E402
 from sb3_fog.scores import CLIPScore, Score  # noqa: E402
 from sb3_fog.wrappers import VecStateScoring  # noqa: E402
 
@@ -215,8 +218,9 @@ class TimedScore(Score):
 
 
 def pixel_model(algorithm: type[FoG], setting: Setting, device: th.device, score: Score | None = None,
-                every: int = 1, epochs: int = 1) -> tuple[FoG, VecStateScoring | None]:
-    """A pixel METRA/FoG whose ``learn`` only collects (gradient_steps=0): ``train`` is timed apart."""
+                every: int = 1, epochs: int = 1, bf16_cnns: bool = False) -> tuple[FoG, VecStateScoring | None]:
+    """A pixel METRA/FoG whose ``learn`` only collects (gradient_steps=0): ``train`` is timed apart.
+    Its replay buffer keeps the frames in GPU memory on CUDA (the buffer's ``"auto"``)."""
 
     def make() -> FoGWrapper:
         return FoGWrapper(gym.make(PIXEL_CHEETAH_ID), skill_dim=4, train_phi=False)
@@ -230,7 +234,7 @@ def pixel_model(algorithm: type[FoG], setting: Setting, device: th.device, score
     model = algorithm(
         "MultiInputPolicy", venv, learning_starts=0, gradient_steps=0, train_freq=(1, "step"), buffer_size=buffer_size,
         batch_size=setting.batch_size, policy_kwargs={"net_arch": [setting.width, setting.width]},
-        phi_net_arch=(setting.width, setting.width), device=device, seed=0,
+        phi_net_arch=(setting.width, setting.width), device=device, seed=0, bf16_cnns=bf16_cnns,
     )
     return model, scoring
 
@@ -246,7 +250,8 @@ def grad_step_seconds(model: FoG, setting: Setting, device: th.device, timed_ste
 
 
 def sample_seconds(model: FoG, setting: Setting, device: th.device, samples: int) -> float:
-    """Seconds per minibatch drawn from the replay buffer (frames gathered on the CPU, then copied to the device)."""
+    """Seconds per minibatch drawn from the replay buffer (frames gathered in GPU memory on CUDA; on a CPU
+    from host arrays)."""
 
     def draw() -> None:
         for _ in range(samples):
@@ -264,6 +269,8 @@ class Check:
         # a little left at the end for writing and shutting down
         self.deadline = self.budget - min(5.0, 0.05 * self.budget)
         self.timed_steps = args.grad_steps or setting.timed_grad_steps
+        # bf16 CNNs where the hardware has bf16 (every GPU this check targets; CPUs with AVX512-BF16 / AMX)
+        self.bf16_cnns = args.cnn_precision == "bf16" and (device.type == "cuda" or cpu_has_bf16())
         self.fog: dict[str, Any] = {}  # the FoG model shared by the strides, built by the first of them
         self.fog_error: str | None = None
         self.result: dict[str, Any] = {
@@ -274,7 +281,8 @@ class Check:
             "budget_s": self.budget,
             "device": describe_device(device, threads),
             "setting": {**dataclasses.asdict(setting), "clip_model": args.clip_model or setting.clip_model,
-                        "precision": args.precision, "strides": args.strides, "timed_grad_steps": self.timed_steps,
+                        "precision": args.precision, "cnn_precision": "bf16" if self.bf16_cnns else "fp32",
+                        "strides": args.strides, "timed_grad_steps": self.timed_steps,
                         "env": PIXEL_CHEETAH_ID, "state_env": HALFCHEETAH_ID},
             "order": [],
             "sections": {},
@@ -388,7 +396,7 @@ class Check:
             raise RuntimeError(self.pixel_problem)
         setting, device = self.setting, self.device
         start = time.perf_counter()
-        model, _ = pixel_model(METRA, setting, device)
+        model, _ = pixel_model(METRA, setting, device, bf16_cnns=self.bf16_cnns)
         build = time.perf_counter() - start
         warmup = timed(device, collect, model, setting.n_envs)  # reset, first step, CUDA start-up
         collect_s = timed(device, collect, model, setting.n_envs * setting.steps)
@@ -422,7 +430,7 @@ class Check:
         clip_load = time.perf_counter() - start
         score = TimedScore(clip)
         start = time.perf_counter()
-        model, scoring = pixel_model(FoG, setting, device, score=score, every=self.args.strides[0],
+        model, scoring = pixel_model(FoG, setting, device, score=score, every=self.args.strides[0], bf16_cnns=self.bf16_cnns,
                                      epochs=len(self.args.strides))
         build = time.perf_counter() - start
         warmup = timed(device, collect, model, setting.n_envs)  # also CLIP's first (warm-up) batch
@@ -550,6 +558,8 @@ def main() -> None:
     parser.add_argument("--strides", type=int, nargs="+", default=[2, 1, 10], help="score strides N, measured in this order")
     parser.add_argument("--clip-model", default=None, help="open_clip model (default ViT-L-14; tiny: a small random one)")
     parser.add_argument("--precision", default="bf16", choices=["fp32", "bf16", "fp16"])
+    parser.add_argument("--cnn-precision", default="bf16", choices=["fp32", "bf16"],
+                        help="the pixel networks' CNNs (bf16: METRA(bf16_cnns=True), fp32 where the hardware lacks bf16)")
     parser.add_argument("--grad-steps", type=int, default=None, help="gradient steps timed (default 50; tiny 2)")
     parser.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: 1 on a CPU, torch's own on a GPU)")
     parser.add_argument("--tf32", action="store_true", help="allow TF32 matmuls (off in torch and in sb3_fog by default)")

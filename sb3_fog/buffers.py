@@ -112,7 +112,15 @@ class SkillDictReplayBuffer(BaseBuffer):
     (36,864 + 16) bytes = 11.1 GB of frames (SB3's ``DictReplayBuffer``: 22.1 GB); set
     ``buffer_size`` to fit the machine.
 
-    Parameters are those of SB3's ``DictReplayBuffer`` (``optimize_memory_usage`` is implied).
+    On a GPU the observations can live in GPU memory (``observations_on_device``): a minibatch is
+    then gathered there, and no frames cross from host to device in a gradient step (256 x 2 frames of
+    36,864 bytes = 18.9 MB per step otherwise). ``"auto"`` does it when the device is CUDA and the
+    observations take at most half of the GPU's free memory. Pickling (``save_replay_buffer``, the
+    checkpoints) stores host copies, and loading puts them back on the device when there is one.
+
+    :param observations_on_device: ``True``, ``False`` or ``"auto"`` (see above); ``True`` on a CPU
+        device keeps them as CPU tensors (what the tests use).
+    Other parameters are those of SB3's ``DictReplayBuffer`` (``optimize_memory_usage`` is implied).
     """
 
     def __init__(
@@ -124,6 +132,7 @@ class SkillDictReplayBuffer(BaseBuffer):
         n_envs: int = 1,
         optimize_memory_usage: bool = True,
         handle_timeout_termination: bool = True,
+        observations_on_device: bool | str = "auto",
     ) -> None:
         super().__init__(buffer_size, observation_space, action_space, device, n_envs=n_envs)
         if not isinstance(observation_space, spaces.Dict):
@@ -131,10 +140,11 @@ class SkillDictReplayBuffer(BaseBuffer):
         self.buffer_size = max(buffer_size // n_envs, 1)
         if self.buffer_size < 2:
             raise ValueError("SkillDictReplayBuffer needs room for at least 2 transitions per env")
-        self.observations = {
+        self.observations: dict[str, np.ndarray | th.Tensor] = {
             key: np.zeros((self.buffer_size, self.n_envs, *space.shape), dtype=space.dtype)
             for key, space in observation_space.spaces.items()
         }
+        self.observations_on_device = self._place_observations(observations_on_device)
         self.actions = np.zeros((self.buffer_size, self.n_envs, self.action_dim), dtype=np.float32)
         self.rewards = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
         self.dones = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
@@ -142,13 +152,57 @@ class SkillDictReplayBuffer(BaseBuffer):
         self.scores = np.ones((self.buffer_size, self.n_envs), dtype=np.float32)
         self.handle_timeout_termination = handle_timeout_termination
         #: (slot, env) -> the next observation of an episode's last transition
-        self.final_next_observations: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+        self.final_next_observations: dict[tuple[int, int], dict[str, np.ndarray | th.Tensor]] = {}
+
+    def _place_observations(self, on_device: bool | str) -> bool:
+        """Move the observation arrays to ``self.device`` as tensors if ``on_device`` says so; whether it did."""
+        if on_device not in (True, False, "auto"):
+            raise ValueError(f"observations_on_device must be True, False or 'auto', got {on_device!r}")
+        if on_device == "auto":
+            if self.device.type != "cuda":
+                return False
+            free, _ = th.cuda.mem_get_info(self.device)
+            if sum(array.nbytes for array in self.observations.values()) > free // 2:
+                return False
+        elif not on_device:
+            return False
+        self.observations = {key: th.from_numpy(array).to(self.device) for key, array in self.observations.items()}
+        return True
 
     @property
     def nbytes(self) -> int:
-        """Bytes held by the arrays (observations stored once)."""
-        arrays = [*self.observations.values(), self.actions, self.rewards, self.dones, self.timeouts, self.scores]
-        return sum(array.nbytes for array in arrays)
+        """Bytes held by the arrays (observations stored once), host and device together."""
+        observations = sum(array.nbytes for array in self.observations.values())
+        return observations + sum(array.nbytes for array in (self.actions, self.rewards, self.dones, self.timeouts, self.scores))
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Host copies: a pickle must load on a machine without this GPU.
+        state = self.__dict__.copy()
+        if self.observations_on_device:
+            state["observations"] = {key: array.cpu().numpy() for key, array in self.observations.items()}
+            state["final_next_observations"] = {
+                slot: {key: value.cpu().numpy() for key, value in final.items()} for slot, final in self.final_next_observations.items()
+            }
+            state["device"] = th.device("cpu")
+            state["observations_on_device"] = False
+            state["_restore_on_device"] = str(self.device)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        saved_device = state.pop("_restore_on_device", None)
+        state.setdefault("observations_on_device", False)  # pickled before the option existed
+        self.__dict__.update(state)
+        if saved_device is not None:
+            self.device = th.device(saved_device) if saved_device == "cpu" or th.cuda.is_available() else th.device("cpu")
+            self._move_to_device()
+
+    def _move_to_device(self) -> None:
+        self.observations = {key: th.as_tensor(array).to(self.device) for key, array in self.observations.items()}
+        self.final_next_observations = {
+            slot: {key: th.as_tensor(value).to(self.device) for key, value in final.items()}
+            for slot, final in self.final_next_observations.items()
+        }
+        self.observations_on_device = True
 
     def add(  # type: ignore[override]
         self,
@@ -160,15 +214,16 @@ class SkillDictReplayBuffer(BaseBuffer):
         infos: list[dict[str, Any]],
     ) -> None:
         following = (self.pos + 1) % self.buffer_size
+        store = self._on_device if self.observations_on_device else np.asarray
         for key, array in self.observations.items():
-            array[self.pos] = np.asarray(obs[key]).reshape(array.shape[1:])
+            array[self.pos] = store(np.asarray(obs[key]).reshape(array.shape[1:]))
             # provisional: the next add() writes the same values, unless an episode ended here
-            array[following] = np.asarray(next_obs[key]).reshape(array.shape[1:])
+            array[following] = store(np.asarray(next_obs[key]).reshape(array.shape[1:]))
         for env_index in range(self.n_envs):
             self.final_next_observations.pop((self.pos, env_index), None)
             if done[env_index]:
                 self.final_next_observations[(self.pos, env_index)] = {
-                    key: np.array(next_obs[key][env_index]) for key in self.observations
+                    key: store(np.array(next_obs[key][env_index])) for key in self.observations
                 }
         self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
         self.rewards[self.pos] = np.asarray(reward)
@@ -181,6 +236,9 @@ class SkillDictReplayBuffer(BaseBuffer):
             self.full = True
             self.pos = 0
 
+    def _on_device(self, array: np.ndarray) -> th.Tensor:
+        return th.from_numpy(np.ascontiguousarray(array)).to(self.device)
+
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> SkillDictReplayBufferSamples:  # type: ignore[override]
         # Slot self.pos holds only a provisional next observation, never a transition of its own.
         if self.full:
@@ -192,20 +250,28 @@ class SkillDictReplayBuffer(BaseBuffer):
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> SkillDictReplayBufferSamples:  # type: ignore[override]
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         following = (batch_inds + 1) % self.buffer_size
-        observations = {key: array[batch_inds, env_indices] for key, array in self.observations.items()}
-        next_observations = {key: array[following, env_indices] for key, array in self.observations.items()}
+        if self.observations_on_device:
+            if env is not None:
+                raise ValueError("observations kept on the device are not normalised by a VecNormalize; use observations_on_device=False")
+            rows, columns = self._on_device(batch_inds), self._on_device(env_indices)
+            observations = {key: array[rows, columns] for key, array in self.observations.items()}
+            next_observations = {key: array[self._on_device(following), columns] for key, array in self.observations.items()}
+        else:
+            observations = {key: array[batch_inds, env_indices] for key, array in self.observations.items()}
+            next_observations = {key: array[following, env_indices] for key, array in self.observations.items()}
         for row, slot in enumerate(zip(batch_inds.tolist(), env_indices.tolist())):
             final = self.final_next_observations.get(slot)
             if final is not None:
                 for key in next_observations:
                     next_observations[key][row] = final[key]
-        observations = self._normalize_obs(observations, env)  # type: ignore[assignment]
-        next_observations = self._normalize_obs(next_observations, env)  # type: ignore[assignment]
+        if not self.observations_on_device:
+            observations = {key: self.to_torch(value) for key, value in self._normalize_obs(observations, env).items()}  # type: ignore[union-attr]
+            next_observations = {key: self.to_torch(value) for key, value in self._normalize_obs(next_observations, env).items()}  # type: ignore[union-attr]
         timeouts = self.timeouts[batch_inds, env_indices]
         return SkillDictReplayBufferSamples(
-            observations={key: self.to_torch(value) for key, value in observations.items()},
+            observations=observations,  # type: ignore[arg-type]
             actions=self.to_torch(self.actions[batch_inds, env_indices]),
-            next_observations={key: self.to_torch(value) for key, value in next_observations.items()},
+            next_observations=next_observations,  # type: ignore[arg-type]
             dones=self.to_torch((self.dones[batch_inds, env_indices] * (1 - timeouts)).reshape(-1, 1)),
             rewards=self.to_torch(self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env)),
             scores=self.to_torch(self.scores[batch_inds, env_indices].reshape(-1, 1)),

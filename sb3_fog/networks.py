@@ -24,10 +24,14 @@ class MetraCNN(nn.Module):
 
     :param in_channels: C.
     :param channels: the conv widths.
+    :param bf16: run the convolutions under bf16 autocast (features float32 again; same weights and
+        state-dict keys as without). For a GPU, or a CPU with bf16 instructions: elsewhere autocast
+        works but is slower than float32 (:class:`sb3_fog.METRA` refuses it there).
     """
 
-    def __init__(self, in_channels: int, channels: tuple[int, ...] = METRA_CNN_CHANNELS) -> None:
+    def __init__(self, in_channels: int, channels: tuple[int, ...] = METRA_CNN_CHANNELS, bf16: bool = False) -> None:
         super().__init__()
+        self.bf16 = bf16
         layers: list[nn.Module] = []
         last = in_channels
         for width in channels:
@@ -38,7 +42,11 @@ class MetraCNN(nn.Module):
     def forward(self, frames: th.Tensor) -> th.Tensor:
         if frames.dtype == th.uint8:
             frames = frames.float() / 255.0
-        return self.net(frames)
+        if not self.bf16:
+            return self.net(frames)
+        with th.autocast(device_type=frames.device.type, dtype=th.bfloat16):
+            features = self.net(frames)
+        return features.float()
 
     def output_dim(self, frame_shape: tuple[int, ...]) -> int:
         with th.no_grad():
@@ -53,11 +61,14 @@ class PixelSkillExtractor(BaseFeaturesExtractor):
 
     :param observation_space: ``Dict(pixels=Box(uint8, (C, H, W)), skill=Box(D))``.
     :param channels: the conv widths.
+    :param bf16: the CNN under bf16 autocast (:class:`MetraCNN`).
     """
 
-    def __init__(self, observation_space: gym.spaces.Dict, channels: tuple[int, ...] = METRA_CNN_CHANNELS) -> None:
+    def __init__(
+        self, observation_space: gym.spaces.Dict, channels: tuple[int, ...] = METRA_CNN_CHANNELS, bf16: bool = False
+    ) -> None:
         pixels, skill = observation_space["pixels"], observation_space["skill"]
-        cnn = MetraCNN(pixels.shape[0], channels)
+        cnn = MetraCNN(pixels.shape[0], channels, bf16=bf16)
         features = cnn.output_dim(pixels.shape) + int(skill.shape[0])
         super().__init__(observation_space, features_dim=features)
         self.cnn = cnn

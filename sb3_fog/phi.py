@@ -117,6 +117,8 @@ class MetraPhi(nn.Module):
         per-parameter loop in the last bits). lambda's one-number Adam is never fused.
     :param cnn_channels: the widths of the CNN's convolutions, for frames (METRA: 48, 96, 192, 384;
         fewer and narrower layers fit small frames on a CPU, e.g. ``(16, 32, 64)`` for 32 x 32).
+    :param cnn_bf16: run the CNN under bf16 autocast (:class:`sb3_fog.networks.MetraCNN`); the MLP,
+        the losses and lambda stay float32.
     """
 
     def __init__(
@@ -134,6 +136,7 @@ class MetraPhi(nn.Module):
         xavier_init: bool = True,
         fused_adam: bool = True,
         cnn_channels: Sequence[int] = METRA_CNN_CHANNELS,
+        cnn_bf16: bool = False,
     ) -> None:
         super().__init__()
         # What __reduce__ rebuilds this phi from (its weights and optimiser states come after).
@@ -141,7 +144,7 @@ class MetraPhi(nn.Module):
             state_shape=state_shape, skill_dim=skill_dim, net_arch=tuple(net_arch), activation_fn=activation_fn,
             learning_rate=learning_rate, dual_learning_rate=dual_learning_rate, initial_lambda=initial_lambda,
             slack=slack, use_dual=use_dual, spectral_normalization=spectral_normalization, xavier_init=xavier_init,
-            fused_adam=fused_adam, cnn_channels=tuple(cnn_channels),
+            fused_adam=fused_adam, cnn_channels=tuple(cnn_channels), cnn_bf16=cnn_bf16,
         )
         if initial_lambda <= 0:
             raise ValueError(f"initial_lambda must be > 0 (it is stored as its log), got {initial_lambda}")
@@ -150,7 +153,7 @@ class MetraPhi(nn.Module):
         self.slack = float(slack)
         self.use_dual = use_dual
         if len(self.state_shape) == 3:
-            encoder = MetraCNN(self.state_shape[0], tuple(cnn_channels))
+            encoder = MetraCNN(self.state_shape[0], tuple(cnn_channels), bf16=cnn_bf16)
             mlp = build_mlp(encoder.output_dim(self.state_shape), self.skill_dim, net_arch, activation_fn)
             self.net = nn.Sequential(encoder, *mlp)
         elif len(self.state_shape) == 1:

@@ -79,6 +79,10 @@ def test_device_description(tiny):
     assert device["type"] == "cpu" and isinstance(device["name"], str) and device["name"]
     assert device["torch"] and device["torch_threads"] == 1
     assert 0 < tiny["wall_s"] <= tiny["budget_s"]
+    from sb3_fog.metra.policies import cpu_has_bf16
+
+    # bf16 CNNs where the CPU has the instructions, float32 elsewhere (said in the JSON either way)
+    assert tiny["setting"]["cnn_precision"] == ("bf16" if cpu_has_bf16() else "fp32")
 
 
 def test_a_small_budget_skips_the_later_sections_and_says_why(tiny, tmp_path):

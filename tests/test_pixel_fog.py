@@ -158,3 +158,88 @@ def test_narrow_cnns_for_small_frames_in_every_network_and_after_load(tmp_path):
         assert th.equal(a, b)
     # 32 x 32 frames through three layers: 32 -> 15 -> 6 -> 2
     assert MetraCNN(9, (8, 16, 32))(th.zeros(1, 9, 32, 32, dtype=th.uint8)).shape == (1, 32 * 2 * 2)
+
+
+def test_bf16_cnn_runs_its_convolutions_in_bf16_and_returns_float32_features():
+    th.manual_seed(0)
+    plain, bf16 = MetraCNN(9, (8, 16, 32)), MetraCNN(9, (8, 16, 32), bf16=True)
+    bf16.load_state_dict(plain.state_dict())  # the same keys: weights move between the two
+    conv_outputs = []
+    hook = bf16.net[0].register_forward_hook(lambda module, inputs, output: conv_outputs.append(output.dtype))
+    frames = th.randint(0, 256, (4, 9, 32, 32), dtype=th.uint8)
+    features = bf16(frames)
+    hook.remove()
+    assert conv_outputs == [th.bfloat16] and features.dtype == th.float32
+    reference = plain(frames)
+    assert not th.equal(features, reference)  # rounded in bf16 ...
+    th.testing.assert_close(features, reference, rtol=0.05, atol=0.02)  # ... close to float32
+    features.sum().backward()  # gradients reach the float32 weights
+    assert bf16.net[0].weight.grad is not None and bf16.net[0].weight.grad.dtype == th.float32
+
+
+def test_bf16_cnns_in_every_network_learn_and_survive_save_and_load(tmp_path, monkeypatch):
+    import sb3_fog.metra.metra as metra_module
+
+    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)  # autocast runs on any CPU, slowly without bf16
+    channels = (8, 16, 32)
+    model = tiny_pixel_model(pixel_env(), bf16_cnns=True, phi_cnn_channels=channels,
+                             policy_kwargs={"net_arch": [16], "features_extractor_kwargs": {"channels": channels}})
+    encoders = [model.actor.features_extractor.cnn, model.critic.features_extractor.cnn,
+                *(e.cnn for e in model.critic.extra_extractors), model.critic_target.features_extractor.cnn, model.phi.net[0]]
+    assert all(encoder.bf16 for encoder in encoders)
+    assert tuple(model.actor.features_extractor.cnn.net[0].weight.shape)[0] == 8  # the caller's channels kept
+    model.learn(60)
+    assert all(th.isfinite(p).all() for p in model.phi.parameters())
+    model.save(tmp_path / "bf16")
+    loaded = FoG.load(tmp_path / "bf16", env=pixel_env(), device="cpu")
+    assert loaded.bf16_cnns and loaded.phi.net[0].bf16 and loaded.actor.features_extractor.cnn.bf16
+    for a, b in zip(model.phi.state_dict().values(), loaded.phi.state_dict().values()):
+        assert th.equal(a, b)
+    loaded.learn(20, reset_num_timesteps=False)
+
+
+def test_bf16_cnns_refused_without_pixels_or_bf16_hardware(monkeypatch):
+    import sb3_fog.metra.metra as metra_module
+
+    flat = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
+    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)
+    with pytest.raises(ValueError, match="flat states have no CNN"):
+        METRA("MlpPolicy", flat, bf16_cnns=True, device="cpu")
+    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: False)
+    monkeypatch.setattr(th.cuda, "is_available", lambda: False)
+    with pytest.raises(ValueError, match="bf16 instructions"):
+        tiny_pixel_model(pixel_env(), bf16_cnns=True)
+
+
+def test_pixel_replay_buffer_saves_and_loads_for_resuming(tmp_path):
+    """SB3's load_replay_buffer asserts a ReplayBuffer subclass; the frame-once buffer is not one."""
+    model = tiny_pixel_model(pixel_env())
+    model.learn(60)
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    resumed = tiny_pixel_model(pixel_env())
+    resumed.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert resumed.replay_buffer.pos == model.replay_buffer.pos and resumed.replay_buffer.device == resumed.device
+    np.testing.assert_array_equal(resumed.replay_buffer.observations["pixels"], model.replay_buffer.observations["pixels"])
+    assert resumed.replay_buffer.final_next_observations.keys() == model.replay_buffer.final_next_observations.keys()
+    resumed.learn(20, reset_num_timesteps=False)
+    # a state model's buffer is not taken for a pixel model's
+    state_model = METRA("MlpPolicy", FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), learning_starts=10,
+                        policy_kwargs={"net_arch": [8]}, phi_net_arch=(8,), device="cpu")
+    state_model.learn(20)
+    state_model.save_replay_buffer(tmp_path / "state.pkl")
+    with pytest.raises(TypeError, match="SkillDictReplayBuffer"):
+        resumed.load_replay_buffer(tmp_path / "state.pkl")
+
+
+def test_replaying_frames_from_device_tensors_trains_bit_for_bit_as_from_host_arrays():
+    def trained(on_device):
+        th.manual_seed(0)  # the wrapper's own phi and skills draw from the global generators
+        np.random.seed(0)
+        return tiny_pixel_model(pixel_env(), replay_buffer_kwargs={"observations_on_device": on_device}).learn(100)
+
+    models = [trained(False), trained(True)]
+    assert models[1].replay_buffer.observations_on_device and not models[0].replay_buffer.observations_on_device
+    for a, b in zip(models[0].phi.parameters(), models[1].phi.parameters()):
+        assert th.equal(a, b)
+    for a, b in zip(models[0].policy.parameters(), models[1].policy.parameters()):
+        assert th.equal(a, b)

@@ -127,3 +127,59 @@ def test_a_lone_group_still_gets_its_curves(tmp_path):
     write_run(tmp_path / "s0", 0, 5.0, [5.0, 5.0, 5.0])
     markdown, _, _ = write_report(tmp_path)
     assert [p.name for p in tmp_path.glob("report_curves_*.png")] == ["report_curves_hc.png"]
+
+
+def write_budget_run(folder: Path, seed: int, epochs: int, periodic_flips: list[float], final_flips: float) -> None:
+    """A run of ``epochs`` epochs whose config says so (the budget enters the config hash)."""
+    write_run(folder, seed, final_flips, periodic_flips)
+    report = json.loads((folder / "metrics.json").read_text())
+    report["config"] = {**CONFIG, "epochs": epochs, "total_timesteps": None}
+    report["total_timesteps"] = 1000 * len(periodic_flips)
+    report["wall_clock_s"] = 60.0 * epochs
+    (folder / "metrics.json").write_text(json.dumps(report))
+
+
+def test_at_steps_cuts_longer_runs_and_pools_them_with_shorter_ones(tmp_path):
+    # seed 0 trained 4 evaluations long, seed 1 only 2: at 2,000 steps they are one group
+    write_budget_run(tmp_path / "long" / "s0", 0, epochs=20, periodic_flips=[10.0, 30.0, 99.0, 99.0], final_flips=99.0)
+    write_budget_run(tmp_path / "short" / "s1", 1, epochs=10, periodic_flips=[50.0, 70.0], final_flips=0.0)
+    write_budget_run(tmp_path / "short" / "s2", 2, epochs=10, periodic_flips=[50.0], final_flips=0.0)  # never evaluated at 2,000
+    markdown, _, _ = write_report([tmp_path / "long", tmp_path / "short"], out=tmp_path / "r" / "report.md", at_steps=2000)
+    summary = json.loads((tmp_path / "r" / "summary.json").read_text())
+    flips = [entry for entry in summary if entry["metric"] == "flip_percentage"]
+    assert len(flips) == 1  # the budget no longer splits the runs
+    # the evaluation at 2,000 steps stands for the final one; the long run's later 99s are not read
+    assert flips[0]["final"] == {"0": 30.0, "1": 70.0}
+    assert flips[0]["last_three"] == {"0": None, "1": None}  # two evaluations up to 2,000 steps
+    assert "at 2,000 env steps" in markdown and "s2" in markdown.split("Left out")[1]
+    assert "| 2,000 | - |" in markdown  # env steps as cut, no wall-clock
+    # without at_steps the budgets stay apart and the long run's final evaluation counts
+    write_report([tmp_path / "long", tmp_path / "short"], out=tmp_path / "all" / "report.md")
+    summary = json.loads((tmp_path / "all" / "summary.json").read_text())
+    finals = [entry["final"] for entry in summary if entry["metric"] == "flip_percentage"]
+    assert {"0": 99.0} in finals and len(finals) == 2
+
+
+def test_at_steps_and_several_folders_refuse_bad_input(tmp_path):
+    write_budget_run(tmp_path / "a" / "s0", 0, epochs=10, periodic_flips=[10.0, 20.0], final_flips=20.0)
+    with pytest.raises(ValueError, match="positive"):
+        write_report(tmp_path, at_steps=0)
+    with pytest.raises(FileNotFoundError, match="1,500 env steps"):
+        write_report(tmp_path, at_steps=1500)
+    with pytest.raises(ValueError, match="--out"):
+        write_report([tmp_path / "a", tmp_path / "a"])
+    # the same run reached through two folders (or a rerun of one seed beside it) is refused, not averaged in twice
+    with pytest.raises(ValueError, match="seed 0"):
+        write_report([tmp_path / "a", tmp_path / "a"], out=tmp_path / "r.md")
+
+
+def test_report_cli_takes_several_folders_and_at_steps(tmp_path, capsys):
+    from sb3_fog.experiments.cli import main
+
+    write_budget_run(tmp_path / "a" / "s0", 0, epochs=20, periodic_flips=[10.0, 30.0, 99.0], final_flips=99.0)
+    write_budget_run(tmp_path / "b" / "s1", 1, epochs=10, periodic_flips=[50.0, 70.0], final_flips=70.0)
+    assert main(["report", str(tmp_path / "a"), str(tmp_path / "b"), "--at-steps", "2000", "--out", str(tmp_path / "r.md")]) == 0
+    assert "| 0, 1 |" in (tmp_path / "r.md").read_text()  # the two budgets pooled at 2,000 steps
+    with pytest.raises(SystemExit) as exit_info:  # several folders, no --out: one line, exit 2
+        main(["report", str(tmp_path / "a"), str(tmp_path / "b")])
+    assert exit_info.value.code == 2 and "--out" in capsys.readouterr().err

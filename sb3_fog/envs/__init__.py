@@ -32,17 +32,19 @@ from sb3_fog.envs.pixel import (
     PIXEL_QUADRUPED_ID,
     register_pixel_envs,
 )
-from sb3_fog.envs.point import PointNavEnv
+from sb3_fog.envs.point import PixelPointNavEnv, PointNavEnv
 
 HALFCHEETAH_ID = "sb3_fog/HalfCheetah-v0"
 ANT_ID = "sb3_fog/Ant-v0"
 POINT_ID = "sb3_fog/PointNav-v0"
+PIXEL_POINT_ID = "sb3_fog/PixelPointNav-v0"
 
 
 LAYOUTS: dict[str, StateLayout] = {
     HALFCHEETAH_ID: StateLayout(position_dims=(0,), pitch_dim=2),
     ANT_ID: StateLayout(position_dims=(0, 1)),
     POINT_ID: StateLayout(position_dims=(0, 1)),
+    PIXEL_POINT_ID: StateLayout(position_dims=(0, 1), state_key="true_state"),
     **PIXEL_LAYOUTS,
     **KITCHEN_LAYOUTS,
 }
@@ -83,6 +85,7 @@ def register_envs() -> None:
         },
     )
     gym.register(id=POINT_ID, entry_point="sb3_fog.envs.point:PointNavEnv", max_episode_steps=50)
+    gym.register(id=PIXEL_POINT_ID, entry_point="sb3_fog.envs.point:PixelPointNavEnv", max_episode_steps=50)
 
 
 register_envs()
@@ -101,7 +104,9 @@ __all__ = [
     "PIXEL_KITCHEN_ID",
     "PIXEL_PUPPET_ID",
     "PIXEL_QUADRUPED_ID",
+    "PIXEL_POINT_ID",
     "POINT_ID",
+    "PixelPointNavEnv",
     "PointNavEnv",
     "StateLayout",
     "layout_of",

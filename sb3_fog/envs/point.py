@@ -56,3 +56,59 @@ class PointNavEnv(gym.Env):
             raise ValueError(f"PointNavEnv takes actions of shape (2,), got {action.shape}")
         self._position = (self._position + self.max_step * action).astype(np.float32)
         return self._position.copy(), 0.0, False, False, self._info()
+
+
+class PixelPointNavEnv(PointNavEnv):
+    """:class:`PointNavEnv` seen from above: the observation is a ``size x size`` RGB frame.
+
+    The frame shows the square ``[-extent, extent]^2`` of the plane, the point drawn as a Gaussian
+    blob (sigma of one pixel, white on black) at its continuous position, so that every move changes
+    the frame, even by less than a pixel; outside the square the blob is cut off at the edge (the
+    point's position is kept exactly). ``info["true_state"]`` is the position ``[x, y]``, which the
+    metrics read. A cheap pixel env: no MuJoCo, no rendering backend; for tests and CPU-sized checks
+    that phi learns from frames (``benchmarks/pixel_learning_check.py``). Registered as
+    ``sb3_fog/PixelPointNav-v0`` (50 steps per episode).
+
+    Example::
+
+        >>> env = PixelPointNavEnv(size=16)
+        >>> frame, info = env.reset(seed=0)
+        >>> frame.shape, frame.dtype.name, info["true_state"].shape
+        ((16, 16, 3), 'uint8', (2,))
+
+    :param size: the frame's height and width in pixels.
+    :param extent: half the side of the square the frame shows (a skill moves at most 50 per episode).
+    :param blob_sigma: the blob's standard deviation in pixels.
+    Other parameters are :class:`PointNavEnv`'s.
+    """
+
+    def __init__(
+        self, size: int = 32, extent: float = 25.0, blob_sigma: float = 1.0, max_step: float = 1.0, start_noise: float = 0.1
+    ) -> None:
+        super().__init__(max_step=max_step, start_noise=start_noise)
+        if size < 8 or extent <= 0 or blob_sigma <= 0:
+            raise ValueError(f"need size >= 8, extent > 0 and blob_sigma > 0; got {size}, {extent}, {blob_sigma}")
+        self.size, self.extent, self.blob_sigma = int(size), float(extent), float(blob_sigma)
+        self.observation_space = spaces.Box(0, 255, shape=(self.size, self.size, 3), dtype=np.uint8)
+        self._pixel_centres = np.arange(self.size, dtype=np.float32) + 0.5
+
+    def frame(self) -> np.ndarray:
+        """The current frame: row 0 is the top (largest y)."""
+        scale = self.size / (2 * self.extent)
+        column = (self._position[0] + self.extent) * scale
+        row = (self.extent - self._position[1]) * scale
+        across = np.exp(-0.5 * ((self._pixel_centres - column) / self.blob_sigma) ** 2)
+        down = np.exp(-0.5 * ((self._pixel_centres - row) / self.blob_sigma) ** 2)
+        gray = np.round(255.0 * np.outer(down, across)).astype(np.uint8)
+        return np.repeat(gray[:, :, None], 3, axis=2)
+
+    def _info(self) -> dict[str, Any]:
+        return {**super()._info(), "true_state": self._position.copy()}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        _, info = super().reset(seed=seed, options=options)
+        return self.frame(), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        _, reward, terminated, truncated, info = super().step(action)
+        return self.frame(), reward, terminated, truncated, info

@@ -36,7 +36,7 @@ from sb3_fog.experiments.export import ExportError, export_results
 from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.registry import algorithm_name
-from sb3_fog.experiments.report import write_report
+from sb3_fog.experiments.report import ReportError, write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps
@@ -89,8 +89,16 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--dry-run", action="store_true", help="list the runs and their state, train nothing")
 
     report = commands.add_parser("report", help="markdown table and figure of the finished runs under a folder")
-    report.add_argument("dir", help="a folder of run folders")
+    report.add_argument("dir", nargs="+", help="a folder of run folders, or several (then --out is needed)")
     report.add_argument("--out", default=None, help="the markdown file (default DIR/report.md; the figure goes beside it)")
+    report.add_argument(
+        "--at-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="compare the runs as they stood at N env steps (their periodic evaluations; longer runs cut there), "
+        "e.g. 1000-epoch runs beside 2000-epoch ones",
+    )
     report.add_argument(
         "--compare",
         action="append",
@@ -125,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with reported_errors(f"sb3-fog {args.command}"):
             return commands[args.command](args)
-    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError, GalleryError) as error:
+    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError, GalleryError,
+            ReportError) as error:
         parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
     return 0
 
@@ -190,7 +199,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    markdown, path, figure = write_report(args.dir, args.out, args.compare)
+    markdown, path, figure = write_report(args.dir, args.out, args.compare, at_steps=args.at_steps)
     print(markdown)
     print(f"wrote {path}" + (f" and {figure}" if figure else ""))
     return 0

@@ -10,6 +10,9 @@ Runs are grouped by experiment, env, method and setting, and by the rest of thei
 are pooled only when they differ in nothing but the seed (and how they were watched: progress bar,
 checkpoints, evaluation frequency). The ``config`` column is a short hash of that rest, so groups
 that share a label but not a config show up as separate rows.
+
+Runs trained for different budgets can be compared at equal env steps (``at_steps``, ``sb3-fog report
+--at-steps``): each run is read as it stood then, from its periodic evaluations alone.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +32,11 @@ from scipy import stats
 
 from sb3_fog.experiments.config import ConfigError
 from sb3_fog.experiments.runner import EVALUATIONS_FILE
+
+
+class ReportError(ValueError):
+    """Runs or arguments a report cannot be made of (the command line prints it as one line)."""
+
 
 #: Metrics in the table and the figure, with their column titles; the shares are shown in %.
 MAIN_METRICS: dict[str, str] = {
@@ -82,11 +91,12 @@ def _scale(metric: str) -> float:
     return 100.0 if metric in PERCENT_SHARES else 1.0
 
 
-def collect_reports(root: str | Path) -> tuple[list[dict[str, Any]], list[Path]]:
-    """Every training ``metrics.json`` under ``root``, and the other ``metrics.json`` files it skipped
-    (``sb3-fog eval`` writes some without a config)."""
+def collect_reports(root: str | Path | Sequence[str | Path]) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Every training ``metrics.json`` under ``root`` (a folder, or several), and the other
+    ``metrics.json`` files it skipped (``sb3-fog eval`` writes some without a config)."""
+    roots = [root] if isinstance(root, (str, Path)) else list(root)
     reports, skipped = [], []
-    for path in sorted(Path(root).rglob("metrics.json")):
+    for path in (path for folder in roots for path in sorted(Path(folder).rglob("metrics.json"))):
         try:
             report = json.loads(path.read_text(encoding="utf-8"))
         except json.JSONDecodeError:
@@ -116,7 +126,55 @@ def group_reports(reports: list[dict[str, Any]]) -> list[RunGroup]:
         if key not in groups:
             groups[key] = RunGroup(*key, profile=report.get("run", {}).get("profile"))
         groups[key].reports.append(report)
+    for group in groups.values():
+        paths: dict[int, str] = {}
+        for report in group.reports:
+            seed = int(report["seed"])
+            if seed in paths:
+                raise ReportError(
+                    f"two runs of {group.label} ({group.experiment}, config {group.fingerprint}) have seed {seed}: "
+                    f"{Path(paths[seed]).parent} and {Path(report['_path']).parent}; report folders that hold each run once"
+                )
+            paths[seed] = report["_path"]
     return [groups[key] for key in sorted(groups)]
+
+
+def reports_at_steps(reports: list[dict[str, Any]], steps: int) -> tuple[list[dict[str, Any]], list[Path]]:
+    """Each run as it stood at ``steps`` env steps, read from its periodic evaluations alone: its
+    evaluation at ``steps`` stands for the final one, the later ones are dropped, and the budget keys
+    (``epochs``, ``total_timesteps``) no longer tell runs apart, so a 2,000-epoch run cut at 1,000
+    epochs pools with 1,000-epoch runs of the same config. Runs without an evaluation at exactly
+    ``steps`` are returned aside (their folders). Valid because nothing a run does before ``steps``
+    depends on its total budget (SB3's SAC has no budget-dependent schedule unless a learning-rate
+    schedule is given; the reports do not check that).
+
+    :raises ReportError: ``steps`` is not positive.
+    """
+    if steps <= 0:
+        raise ReportError(f"at_steps must be a positive number of env steps, got {steps}")
+    kept, missing = [], []
+    for report in reports:
+        rows = [row for row in _evaluation_rows(report) if int(row["timesteps"]) <= steps]
+        at = [row for row in rows if int(row["timesteps"]) == steps]
+        if not at:
+            missing.append(Path(report["_path"]).parent)
+            continue
+        metrics = {
+            key: value
+            for key, value in at[-1].items()
+            if key != "timesteps" and isinstance(value, (int, float)) and not isinstance(value, bool)
+        }
+        kept.append(
+            {
+                **report,
+                "metrics": metrics,
+                "total_timesteps": steps,
+                "wall_clock_s": None,
+                "config": {**report["config"], "epochs": None, "total_timesteps": None},
+                "_rows": rows,
+            }
+        )
+    return kept, missing
 
 
 def _mean_std(values: np.ndarray) -> str:
@@ -145,7 +203,8 @@ def markdown_table(groups: list[RunGroup]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * 6 + "---|" + "---:|" * (len(metrics) + 2)]
     for group in groups:
         steps = np.array([report["total_timesteps"] for report in group.reports], dtype=float)
-        minutes = np.array([report.get("wall_clock_s") or 0.0 for report in group.reports]) / 60.0
+        clocks = [report.get("wall_clock_s") for report in group.reports]
+        minutes = f"{np.mean([clock or 0.0 for clock in clocks]) / 60.0:.3g}" if any(clock is not None for clock in clocks) else "-"
         cells = [
             group.experiment,
             f"`{group.env}`",
@@ -156,7 +215,7 @@ def markdown_table(groups: list[RunGroup]) -> str:
             ", ".join(map(str, group.seeds)),
             *(_mean_std(group.values(metric)) for metric in metrics),
             f"{steps.mean():,.0f}",
-            f"{minutes.mean():.3g}",
+            minutes,
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -196,6 +255,8 @@ Curves = dict[str, list[dict[int, np.ndarray]]]
 
 
 def _evaluation_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
+    if "_rows" in report:  # a run cut at some env steps (reports_at_steps)
+        return report["_rows"]
     path = Path(report["_path"]).parent / EVALUATIONS_FILE
     if not path.is_file():
         return []
@@ -429,32 +490,61 @@ def robust_table(summary: list[dict[str, Any]]) -> str:
 
 
 def write_report(
-    root: str | Path, out: str | Path | None = None, compare: list[str] | None = None
+    root: str | Path | Sequence[str | Path],
+    out: str | Path | None = None,
+    compare: list[str] | None = None,
+    at_steps: int | None = None,
 ) -> tuple[str, Path, Path | None]:
     """Collect the runs under ``root`` and write the markdown report and its figure.
 
-    :param root: a folder of run folders (a sweep's output, or ``runs/``).
-    :param out: the markdown file (default ``root/report.md``); the figure goes beside it as ``.png``.
+    :param root: a folder of run folders (a sweep's output, or ``runs/``), or several.
+    :param out: the markdown file (default ``root/report.md``; needed with several folders); the
+        figure goes beside it as ``.png``.
     :param compare: the learning-curve figures to draw, each ``"TITLE=label,label"`` (see
         :func:`parse_comparison`); default :func:`default_comparisons`. One figure per comparison,
         ``<stem>_curves_<title>.png`` beside the markdown file.
+    :param at_steps: compare the runs as they stood at this many env steps (:func:`reports_at_steps`):
+        for runs of different budgets, e.g. an ablation at 1,000 epochs beside 2,000-epoch runs.
     :return: the markdown text, its path and the figure's path (``None`` without metrics to plot).
-    :raises FileNotFoundError: no training ``metrics.json`` under ``root``.
+    :raises FileNotFoundError: no training ``metrics.json`` under ``root`` (or none evaluated at ``at_steps``).
+    :raises ReportError: several folders and no ``out``; two runs of one group with the same seed.
     """
-    reports, skipped = collect_reports(root)
+    roots = [root] if isinstance(root, (str, Path)) else list(root)
+    if not roots:
+        raise ReportError("no folder to report")
+    if len(roots) > 1 and out is None:
+        raise ReportError("several folders: say where the report goes (out / --out)")
+    reports, skipped = collect_reports(roots)
     if not reports:
-        raise FileNotFoundError(f"no training metrics.json under {root} (finished runs of sb3-fog train or sweep write one)")
+        raise FileNotFoundError(
+            f"no training metrics.json under {', '.join(map(str, roots))} (finished runs of sb3-fog train or sweep write one)"
+        )
+    not_evaluated: list[Path] = []
+    if at_steps is not None:
+        reports, not_evaluated = reports_at_steps(reports, at_steps)
+        if not reports:
+            raise FileNotFoundError(f"no run under {', '.join(map(str, roots))} has a periodic evaluation at {at_steps:,} env steps")
     groups = group_reports(reports)
     comparisons = [parse_comparison(text, groups) for text in compare] if compare else default_comparisons(groups)
-    markdown_path = Path(out) if out is not None else Path(root) / "report.md"
+    markdown_path = Path(out) if out is not None else Path(roots[0]) / "report.md"
     markdown_path.parent.mkdir(parents=True, exist_ok=True)
     figure_path = bar_figure(groups, markdown_path.with_suffix(".png"))
     text = [
-        f"# Results under `{root}`",
+        f"# Results under {', '.join(f'`{folder}`' for folder in roots)}" + (f", at {at_steps:,} env steps" if at_steps else ""),
         "",
+        *(
+            [
+                f"Every run as it stood at {at_steps:,} env steps: its periodic evaluation there stands for the final "
+                "one, the last-three mean uses the evaluations up to it, and runs trained longer are cut there (their "
+                "later and final evaluations are not read; no wall-clock).",
+                "",
+            ]
+            if at_steps
+            else []
+        ),
         f"{len(reports)} finished runs in {len(groups)} groups (experiment, env, method, setting; `config` hashes the "
         "rest of the config, so rows differ in more than the seed). Cells: mean ± std over seeds (numpy's std, "
-        "ddof = 0); one seed: its value. Final evaluation of each run.",
+        "ddof = 0); one seed: its value. " + ("Each run's evaluation at that step." if at_steps else "Final evaluation of each run."),
         "",
         markdown_table(groups),
     ]
@@ -483,6 +573,8 @@ def write_report(
             drawn = curves_figure(members, comparison_curves(curves, comparison), markdown_path.with_name(name), comparison.title)
             if drawn is not None:
                 text += ["", f"### {comparison.title}", "", f"![{comparison.title}]({drawn.name})"]
+    if not_evaluated:
+        text += ["", f"Left out (no periodic evaluation at {at_steps:,} env steps): " + ", ".join(f"`{path}`" for path in not_evaluated)]
     if skipped:
         text += ["", f"Skipped {len(skipped)} metrics.json without a training config (e.g. from `sb3-fog eval`)."]
     markdown = "\n".join(text) + "\n"

@@ -19,6 +19,7 @@ from gymnasium import spaces
 from stable_baselines3 import SAC
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_pkl
 from stable_baselines3.common.type_aliases import GymEnv, Schedule, TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import update_learning_rate
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, unwrap_vec_wrapper
@@ -26,7 +27,7 @@ from torch.nn import functional as F
 
 from sb3_fog.buffers import SkillDictReplayBuffer, SkillDictReplayBufferSamples, SkillReplayBuffer, SkillReplayBufferSamples
 from sb3_fog.envs.statistics import StateStatistics, state_normalization_of
-from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy
+from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy, cpu_has_bf16
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
@@ -132,6 +133,10 @@ class METRA(SAC):
     :param phi_net_arch: hidden widths of phi (METRA: 1024, 1024).
     :param phi_cnn_channels: the conv widths of phi's CNN on frames (METRA: 48, 96, 192, 384); the
         policy's are ``policy_kwargs={"features_extractor_kwargs": {"channels": ...}}``.
+    :param bf16_cnns: run every CNN (the actor's, each Q's and phi's) under bf16 autocast, the MLPs on
+        top and every loss in float32; for pixel observations, on a GPU or a CPU with bf16 instructions
+        (refused elsewhere, and with flat states). ``policy_kwargs={"bf16_matmuls": True}`` does the
+        same for the policy's MLPs.
     :param phi_learning_rate: learning rate of phi; ``None`` uses ``learning_rate``.
     :param dual_learning_rate: learning rate of log lambda; ``None`` uses ``learning_rate``.
     :param initial_lambda: lambda at the start (METRA: 30).
@@ -168,6 +173,7 @@ class METRA(SAC):
         target_update_interval: int = 1,
         phi_net_arch: Sequence[int] = (1024, 1024),
         phi_cnn_channels: Sequence[int] = METRA_CNN_CHANNELS,
+        bf16_cnns: bool = False,
         phi_learning_rate: float | None = None,
         dual_learning_rate: float | None = None,
         initial_lambda: float = 30.0,
@@ -194,6 +200,8 @@ class METRA(SAC):
                 f"n_steps={n_steps}: {type(self).__name__} relabels every sampled transition's reward with the current "
                 "phi, and an n-step return would need the relabelled rewards of the n-1 transitions after it; use n_steps=1"
             )
+        if bf16_cnns and not (cpu_has_bf16() or th.cuda.is_available()):
+            raise ValueError("bf16_cnns=True needs a GPU or a CPU with bf16 instructions (AVX512-BF16 / AMX-BF16); this one has none")
         buffer_kwargs = {"handle_timeout_termination": not terminal_on_timeout, **(replay_buffer_kwargs or {})}
         super().__init__(
             policy,
@@ -227,6 +235,7 @@ class METRA(SAC):
         )
         self.phi_net_arch = tuple(phi_net_arch)
         self.phi_cnn_channels = tuple(phi_cnn_channels)
+        self.bf16_cnns = bf16_cnns
         self.phi_learning_rate = phi_learning_rate
         self.dual_learning_rate = dual_learning_rate
         self.initial_lambda = initial_lambda
@@ -281,6 +290,18 @@ class METRA(SAC):
                 f"the new env normalises states with {statistics}, the model was trained with {self.state_normalization}: "
                 "build it with the same FoGWrapper(state_normalization=...)"
             )
+
+    def load_replay_buffer(self, path: str | Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
+        """SB3's ``load_replay_buffer``, which also takes the pixel buffer (SB3 asserts a ``ReplayBuffer``
+        subclass, and :class:`SkillDictReplayBuffer` is not one: it stores each frame once)."""
+        if self.replay_buffer_class is not SkillDictReplayBuffer:
+            super().load_replay_buffer(path, truncate_last_traj)
+            return
+        buffer = load_from_pkl(path, self.verbose)
+        if not isinstance(buffer, SkillDictReplayBuffer):
+            raise TypeError(f"{path} holds a {type(buffer).__name__}; this pixel model replays from a SkillDictReplayBuffer")
+        self.replay_buffer = buffer
+        buffer.device = self.device  # the saved device may not exist here (SB3 does the same)
 
     @classmethod
     def load(  # type: ignore[override]
@@ -340,6 +361,11 @@ class METRA(SAC):
             self.target_entropy = -float(np.prod(self.action_space.shape)) / 2  # type: ignore[arg-type]
         pixels = isinstance(self.observation_space, spaces.Dict)
         self.replay_buffer_class = SkillDictReplayBuffer if pixels else SkillReplayBuffer
+        if self.bf16_cnns:
+            if not pixels:
+                raise ValueError("bf16_cnns=True: flat states have no CNN; use policy_kwargs={'bf16_matmuls': True} for the MLPs")
+            extractor_kwargs = {**self.policy_kwargs.get("features_extractor_kwargs", {}), "bf16": True}
+            self.policy_kwargs = {**self.policy_kwargs, "features_extractor_kwargs": extractor_kwargs}
         super()._setup_model()
         phi_learning_rate, dual_learning_rate = self._phi_learning_rates(1.0)
         self.phi = MetraPhi(
@@ -347,6 +373,7 @@ class METRA(SAC):
             skill_dim=self.skill_space.dim,
             net_arch=tuple(self.phi_net_arch),
             cnn_channels=self.phi_cnn_channels,
+            cnn_bf16=self.bf16_cnns,
             learning_rate=phi_learning_rate,
             dual_learning_rate=dual_learning_rate,
             initial_lambda=self.initial_lambda,

@@ -1,0 +1,60 @@
+"""sb3_fog/PixelPointNav-v0: the point env as frames, for cheap pixel tests and the pixel learning check."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from sb3_fog import FoGWrapper, evaluate_skills
+from sb3_fog.envs import LAYOUTS, PIXEL_POINT_ID, PixelPointNavEnv
+
+
+def blob_centre(frame):
+    """Row and column of the brightest pixel."""
+    return np.unravel_index(frame[:, :, 0].argmax(), frame.shape[:2])
+
+
+def test_frames_show_where_the_point_is_with_up_as_north():
+    env = PixelPointNavEnv(size=32, extent=16.0, start_noise=0.0)  # one pixel per unit
+    frame, info = env.reset(seed=0)
+    assert frame.shape == (32, 32, 3) and frame.dtype == np.uint8 and env.observation_space.contains(frame)
+    assert np.array_equal(info["true_state"], [0.0, 0.0])
+    for _ in range(8):
+        frame, _, _, _, info = env.step(np.array([1.0, 1.0], np.float32))  # north-east
+    row, column = blob_centre(frame)
+    assert info["true_state"].tolist() == [8.0, 8.0]
+    assert column in (23, 24) and row in (7, 8)  # right of centre, above it (row 0 is the top)
+    assert np.array_equal(frame[..., 0], frame[..., 2])  # gray
+
+
+def test_a_sub_pixel_move_changes_the_frame():
+    env = PixelPointNavEnv(size=32, extent=25.0, start_noise=0.0)  # 1.56 units per pixel
+    before, _ = env.reset(seed=0)
+    after, *_ = env.step(np.array([0.2, 0.0], np.float32))  # a fifth of a pixel
+    assert not np.array_equal(before, after)
+
+
+def test_outside_the_square_the_blob_is_cut_off_and_the_position_kept():
+    env = PixelPointNavEnv(size=16, extent=5.0, start_noise=0.0)
+    env.reset(seed=0)
+    for _ in range(20):
+        frame, _, _, _, info = env.step(np.array([1.0, 0.0], np.float32))
+    assert info["true_state"][0] == pytest.approx(20.0)
+    assert frame.max() == 0  # 15 units past the edge: nothing to see
+
+
+def test_registered_env_passes_gymnasiums_checks_and_evaluates_on_true_positions():
+    env = gym.make(PIXEL_POINT_ID)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.spec.max_episode_steps == 50 and LAYOUTS[PIXEL_POINT_ID].state_key == "true_state"
+    wrapped = FoGWrapper(gym.make(PIXEL_POINT_ID), skill_dim=2, phi_cnn_channels=(8,), seed=0)
+    obs, _ = wrapped.reset(seed=0)
+    assert obs["pixels"].shape == (3, 32, 32)
+    result = evaluate_skills(None, wrapped, n_skills=4, seed=0)
+    assert result.trajectories[0].states.shape == (51, 2) and result.state_coverage > 4
+
+
+@pytest.mark.parametrize("kwargs", [{"size": 4}, {"extent": 0.0}, {"blob_sigma": -1.0}, {"max_step": 0.0}])
+def test_bad_parameters_are_refused(kwargs):
+    with pytest.raises(ValueError):
+        PixelPointNavEnv(**kwargs)
