@@ -243,3 +243,14 @@ def test_replaying_frames_from_device_tensors_trains_bit_for_bit_as_from_host_ar
         assert th.equal(a, b)
     for a, b in zip(models[0].policy.parameters(), models[1].policy.parameters()):
         assert th.equal(a, b)
+
+
+def test_bf16_cnns_with_lsds_spectrally_normalised_phi(monkeypatch):
+    """The power iteration of spectral norm runs inside the autocast region: its vectors stay float32."""
+    import sb3_fog.metra.metra as metra_module
+    from sb3_fog import LSD
+
+    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)
+    model = tiny_pixel_model(pixel_env(), algorithm=LSD, bf16_cnns=True).learn(60)
+    assert all(buffer.dtype == th.float32 for buffer in model.phi.buffers())
+    assert all(th.isfinite(parameter).all() for parameter in model.phi.parameters())
