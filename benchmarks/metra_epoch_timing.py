@@ -36,7 +36,7 @@ EPISODE = 200
 TRAJECTORIES = 8
 
 
-def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int) -> METRA | FoG:
+def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int, bf16: bool = False) -> METRA | FoG:
     score = halfcheetah_front_tip_upright() if method == "fog" else None
 
     def make() -> FoGWrapper:
@@ -46,7 +46,7 @@ def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int)
     train_freq = (EPISODE * TRAJECTORIES // n_envs, "step") if n_envs > 1 else (TRAJECTORIES, "episode")
     algorithm = FoG if method == "fog" else METRA
     return algorithm(
-        "MlpPolicy", env, policy_kwargs={"net_arch": [width, width]}, phi_net_arch=(width, width),
+        "MlpPolicy", env, policy_kwargs={"net_arch": [width, width], "bf16_matmuls": bf16}, phi_net_arch=(width, width),
         learning_starts=learning_starts, train_freq=train_freq, seed=seed, device="cpu",
     )
 
@@ -105,10 +105,11 @@ def main() -> None:
     parser.add_argument("--learning-starts", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", default=None, help="a:b: cProfile collection and training in epochs a..b-1")
+    parser.add_argument("--bf16", action="store_true", help="policy_kwargs={'bf16_matmuls': True} (needs bf16 instructions)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     th.set_num_threads(1)
-    model = build(args.method, args.width, args.n_envs, args.seed, args.learning_starts)
+    model = build(args.method, args.width, args.n_envs, args.seed, args.learning_starts, bf16=args.bf16)
     profile = tuple(int(part) for part in args.profile.split(":")) if args.profile else None
     with open(args.out, "w") as out:
         timer = EpochTimer(model, out, profile, args.out.with_suffix(""))  # type: ignore[arg-type]

@@ -17,6 +17,10 @@ MuJoCo bindings, its timing harness ``official_timed.py`` and a venv) in ``--off
 
     python benchmarks/official_comparison.py --official /path/to/port --widths 256 1024 --pairs 2
     python benchmarks/official_comparison.py --before /path/to/older/checkout   # adds the old sb3_fog
+    python benchmarks/official_comparison.py --official /path/to/port --widths 1024 --epochs 16 --bf16   # adds sb3_fog with bf16 matmuls
+
+``--bf16`` adds a side ``sb3_fog_bf16``: the same with ``policy_kwargs={"bf16_matmuls": True}`` (the
+actor's hidden layers and the Qs under bf16 autocast; only on a CPU with bf16 instructions).
 """
 
 from __future__ import annotations
@@ -76,12 +80,14 @@ def run_official(port: Path, width: int, epochs: int, seed: int, out: Path) -> l
     ]
 
 
-def run_sb3_fog(width: int, epochs: int, seed: int, n_envs: int, out: Path, code: Path | None) -> list[dict[str, Any]]:
+def run_sb3_fog(
+    width: int, epochs: int, seed: int, n_envs: int, out: Path, code: Path | None, bf16: bool = False
+) -> list[dict[str, Any]]:
     env = {**os.environ, "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}
     if code is not None:  # another checkout of sb3_fog (e.g. before the speed-ups) on the same venv
         env["PYTHONPATH"] = str(code)
     command = [sys.executable, str(HERE / "metra_epoch_timing.py"), "--width", str(width), "--epochs", str(epochs),
-               "--n-envs", str(n_envs), "--seed", str(seed), "--out", str(out)]
+               "--n-envs", str(n_envs), "--seed", str(seed), "--out", str(out), *(["--bf16"] if bf16 else [])]
     with open(out.with_suffix(".log"), "w") as log:
         subprocess.run(command, env=env, stdout=log, stderr=subprocess.STDOUT, check=True)
     records = [json.loads(line) for line in out.read_text().splitlines() if line.strip()]
@@ -122,6 +128,7 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=8)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--work", type=Path, default=Path("official_comparison_runs"))
+    parser.add_argument("--bf16", action="store_true", help="also time sb3_fog with bf16 matmuls (a side of its own)")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     if len(args.epochs) != len(args.widths):
@@ -131,11 +138,12 @@ def main() -> None:
     if not_ready:
         print(f"official side skipped: {not_ready}")
     sides = ["sb3_fog"] + (["official"] if not not_ready else []) + (["sb3_fog_before"] if args.before else [])
-    order = [side for side in ("official", "sb3_fog", "sb3_fog_before") if side in sides]
+    sides += ["sb3_fog_bf16"] if args.bf16 else []
+    order = [side for side in ("official", "sb3_fog", "sb3_fog_bf16", "sb3_fog_before") if side in sides]
     result: dict[str, Any] = {
         "cpu": cpu_model(), "cores": os.cpu_count(), "python": platform.python_version(),
         "official": "skipped: " + not_ready if not_ready else str(args.official),
-        "before": str(args.before) if args.before else None, "n_envs_sb3_fog": args.n_envs,
+        "before": str(args.before) if args.before else None, "n_envs_sb3_fog": args.n_envs, "bf16_side": args.bf16,
         "schedule": "8 x 200 steps, then 50 gradient steps of batch 256; training from 10,000 transitions",
         "skip_epochs": args.skip, "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "widths": {},
     }
@@ -149,7 +157,7 @@ def main() -> None:
                     epochs_log = run_official(args.official, width, epochs + 1, args.seed, out)
                 else:
                     code = args.before if side == "sb3_fog_before" else None
-                    epochs_log = run_sb3_fog(width, epochs, args.seed, args.n_envs, out, code)
+                    epochs_log = run_sb3_fog(width, epochs, args.seed, args.n_envs, out, code, bf16=side == "sb3_fog_bf16")
                 runs[side].append(summarise(epochs_log, args.skip))
         entry: dict[str, Any] = {"runs": runs}
         mean_rate = {side: statistics.fmean(run["env_steps_per_s"] for run in runs[side]) for side in order}
@@ -158,6 +166,9 @@ def main() -> None:
             if side != "sb3_fog":
                 ratios = [b["env_steps_per_s"] / a["env_steps_per_s"] for a, b in zip(runs[side], runs["sb3_fog"])]
                 entry[f"sb3_fog_over_{side}"] = {"per_round": ratios, "range": [min(ratios), max(ratios)]}
+        if "sb3_fog_bf16" in runs and "official" in runs:
+            ratios = [b["env_steps_per_s"] / a["env_steps_per_s"] for a, b in zip(runs["official"], runs["sb3_fog_bf16"])]
+            entry["sb3_fog_bf16_over_official"] = {"per_round": ratios, "range": [min(ratios), max(ratios)]}
         result["widths"][str(width)] = entry
         print(json.dumps({width: {k: v for k, v in entry.items() if k != "runs"}}, indent=1), flush=True)
     result["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())

@@ -196,6 +196,13 @@ class SkillDictReplayBuffer(BaseBuffer):
             self.device = th.device(saved_device) if saved_device == "cpu" or th.cuda.is_available() else th.device("cpu")
             self._move_to_device()
 
+    def set_device(self, device: th.device | str) -> None:
+        """Serve minibatches on ``device`` (a loaded buffer joins its model's device; observations kept
+        on a device move with it)."""
+        self.device = th.device(device)
+        if self.observations_on_device:
+            self._move_to_device()
+
     def _move_to_device(self) -> None:
         self.observations = {key: th.as_tensor(array).to(self.device) for key, array in self.observations.items()}
         self.final_next_observations = {

@@ -102,3 +102,14 @@ def test_observations_on_device_choices_and_refusals():
     _fill(buffer)
     with pytest.raises(ValueError, match="VecNormalize"):
         buffer.sample(4, env=object())
+
+
+def test_a_loaded_buffer_follows_its_models_device():
+    import torch as th
+
+    buffer = _frame_buffer(True)
+    _fill(buffer)
+    buffer.set_device("cpu")
+    assert buffer.device == th.device("cpu") and buffer.observations["pixels"].device == th.device("cpu")
+    np.random.seed(0)
+    assert buffer.sample(8).observations["pixels"].device == th.device("cpu")

@@ -301,7 +301,7 @@ class METRA(SAC):
         if not isinstance(buffer, SkillDictReplayBuffer):
             raise TypeError(f"{path} holds a {type(buffer).__name__}; this pixel model replays from a SkillDictReplayBuffer")
         self.replay_buffer = buffer
-        buffer.device = self.device  # the saved device may not exist here (SB3 does the same)
+        buffer.set_device(self.device)  # the saved device may not exist here (SB3 sets it too)
 
     @classmethod
     def load(  # type: ignore[override]
