@@ -32,7 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog import METRA, FoGWrapper, evaluate_skills
 from sb3_fog.envs import LAYOUTS, PIXEL_POINT_ID
-from sb3_fog.metra.policies import cpu_has_bf16
+from sb3_fog.metra.policies import bf16_available, cpu_has_bf16
 from sb3_fog.plotting import plot_skill_trajectories
 
 RESULTS = Path(__file__).parent / "results" / "pixel_learning_check.json"
@@ -107,7 +107,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     th.set_num_threads(1)
-    variants = [name for name in args.variants if name == "fp32" or cpu_has_bf16() or th.cuda.is_available()]
+    variants = [name for name in args.variants if name == "fp32" or bf16_available()]
     rows, evaluations, loads = [], [], []
     for seed in args.seeds:
         for variant in ["random", *variants]:

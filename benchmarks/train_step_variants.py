@@ -34,7 +34,7 @@ from stable_baselines3.common.logger import configure  # noqa: E402
 
 from sb3_fog import METRA, FoGWrapper  # noqa: E402
 from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
-from sb3_fog.metra.policies import cpu_has_bf16  # noqa: E402
+from sb3_fog.metra.policies import bf16_available, cpu_has_bf16  # noqa: E402
 from sb3_fog.networks import METRA_CNN_CHANNELS  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "train_step_variants.json"
@@ -85,8 +85,7 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)
     table = VARIANTS if args.pixels is None else PIXEL_VARIANTS
-    bf16_ok = cpu_has_bf16() or th.cuda.is_available()
-    variants = {name: extra for name, extra in table.items() if name == "fp32" or bf16_ok}
+    variants = {name: extra for name, extra in table.items() if name == "fp32" or bf16_available()}
     if args.pixels is None:
         models = {name: build(args.width, extra, args.seed) for name, extra in variants.items()}
         out = args.out or RESULTS

@@ -10,6 +10,19 @@ from torch import nn
 METRA_CNN_CHANNELS = (48, 96, 192, 384)
 
 
+class AutocastSequential(nn.Sequential):
+    """An ``nn.Sequential`` whose layers run under bf16 autocast; its output is float32 again.
+
+    The same children and state-dict keys as the plain ``nn.Sequential`` it replaces, so models with
+    and without it load each other's weights.
+    """
+
+    def forward(self, inputs: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        with th.autocast(device_type=inputs.device.type, dtype=th.bfloat16):
+            outputs = super().forward(inputs)
+        return outputs.float()
+
+
 class MetraCNN(nn.Module):
     """METRA's encoder: 4 conv layers (kernel 4, stride 2, no padding, ELU), 48-96-192-384 channels.
 
@@ -37,16 +50,12 @@ class MetraCNN(nn.Module):
         for width in channels:
             layers += [nn.Conv2d(last, width, kernel_size=4, stride=2), nn.ELU()]
             last = width
-        self.net = nn.Sequential(*layers, nn.Flatten())
+        self.net = (AutocastSequential if bf16 else nn.Sequential)(*layers, nn.Flatten())
 
     def forward(self, frames: th.Tensor) -> th.Tensor:
         if frames.dtype == th.uint8:
             frames = frames.float() / 255.0
-        if not self.bf16:
-            return self.net(frames)
-        with th.autocast(device_type=frames.device.type, dtype=th.bfloat16):
-            features = self.net(frames)
-        return features.float()
+        return self.net(frames)
 
     def output_dim(self, frame_shape: tuple[int, ...]) -> int:
         with th.no_grad():

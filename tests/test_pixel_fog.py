@@ -178,9 +178,9 @@ def test_bf16_cnn_runs_its_convolutions_in_bf16_and_returns_float32_features():
 
 
 def test_bf16_cnns_in_every_network_learn_and_survive_save_and_load(tmp_path, monkeypatch):
-    import sb3_fog.metra.metra as metra_module
+    import sb3_fog.metra.policies as policies_module
 
-    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)  # autocast runs on any CPU, slowly without bf16
+    monkeypatch.setattr(policies_module, "cpu_has_bf16", lambda: True)  # autocast runs on any CPU, slowly without bf16
     channels = (8, 16, 32)
     model = tiny_pixel_model(pixel_env(), bf16_cnns=True, phi_cnn_channels=channels,
                              policy_kwargs={"net_arch": [16], "features_extractor_kwargs": {"channels": channels}})
@@ -199,13 +199,13 @@ def test_bf16_cnns_in_every_network_learn_and_survive_save_and_load(tmp_path, mo
 
 
 def test_bf16_cnns_refused_without_pixels_or_bf16_hardware(monkeypatch):
-    import sb3_fog.metra.metra as metra_module
+    import sb3_fog.metra.policies as policies_module
 
     flat = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
-    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)
+    monkeypatch.setattr(policies_module, "cpu_has_bf16", lambda: True)
     with pytest.raises(ValueError, match="flat states have no CNN"):
         METRA("MlpPolicy", flat, bf16_cnns=True, device="cpu")
-    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: False)
+    monkeypatch.setattr(policies_module, "cpu_has_bf16", lambda: False)
     monkeypatch.setattr(th.cuda, "is_available", lambda: False)
     with pytest.raises(ValueError, match="bf16 instructions"):
         tiny_pixel_model(pixel_env(), bf16_cnns=True)
@@ -247,10 +247,10 @@ def test_replaying_frames_from_device_tensors_trains_bit_for_bit_as_from_host_ar
 
 def test_bf16_cnns_with_lsds_spectrally_normalised_phi(monkeypatch):
     """The power iteration of spectral norm runs inside the autocast region: its vectors stay float32."""
-    import sb3_fog.metra.metra as metra_module
+    import sb3_fog.metra.policies as policies_module
     from sb3_fog import LSD
 
-    monkeypatch.setattr(metra_module, "cpu_has_bf16", lambda: True)
+    monkeypatch.setattr(policies_module, "cpu_has_bf16", lambda: True)
     model = tiny_pixel_model(pixel_env(), algorithm=LSD, bf16_cnns=True).learn(60)
     assert all(buffer.dtype == th.float32 for buffer in model.phi.buffers())
     assert all(th.isfinite(parameter).all() for parameter in model.phi.parameters())

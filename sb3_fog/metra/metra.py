@@ -27,7 +27,7 @@ from torch.nn import functional as F
 
 from sb3_fog.buffers import SkillDictReplayBuffer, SkillDictReplayBufferSamples, SkillReplayBuffer, SkillReplayBufferSamples
 from sb3_fog.envs.statistics import StateStatistics, state_normalization_of
-from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy, cpu_has_bf16
+from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy, require_bf16
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
@@ -200,8 +200,8 @@ class METRA(SAC):
                 f"n_steps={n_steps}: {type(self).__name__} relabels every sampled transition's reward with the current "
                 "phi, and an n-step return would need the relabelled rewards of the n-1 transitions after it; use n_steps=1"
             )
-        if bf16_cnns and not (cpu_has_bf16() or th.cuda.is_available()):
-            raise ValueError("bf16_cnns=True needs a GPU or a CPU with bf16 instructions (AVX512-BF16 / AMX-BF16); this one has none")
+        if bf16_cnns:
+            require_bf16("bf16_cnns")
         buffer_kwargs = {"handle_timeout_termination": not terminal_on_timeout, **(replay_buffer_kwargs or {})}
         super().__init__(
             policy,

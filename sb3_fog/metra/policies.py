@@ -12,7 +12,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
-from sb3_fog.networks import PixelSkillExtractor
+from sb3_fog.networks import AutocastSequential, PixelSkillExtractor
 
 
 def fused_adam_kwargs(optimizer_class: type[th.optim.Optimizer], optimizer_kwargs: dict[str, Any] | None) -> dict[str, Any]:
@@ -35,17 +35,18 @@ def cpu_has_bf16() -> bool:
     return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
-class AutocastSequential(nn.Sequential):
-    """An ``nn.Sequential`` whose layers run under bf16 autocast; its output is float32 again.
+def bf16_available() -> bool:
+    """Whether bf16 autocast pays here: a GPU, or a CPU with bf16 instructions (:func:`cpu_has_bf16`)."""
+    return th.cuda.is_available() or cpu_has_bf16()
 
-    The same children and state-dict keys as the plain ``nn.Sequential`` it replaces, so models with
-    and without it load each other's weights.
+
+def require_bf16(option: str) -> None:
+    """Refuse the bf16 option ``option`` where :func:`bf16_available` says it would only be slower.
+
+    :raises ValueError: no GPU and no bf16 instructions.
     """
-
-    def forward(self, inputs: th.Tensor) -> th.Tensor:  # type: ignore[override]
-        with th.autocast(device_type=inputs.device.type, dtype=th.bfloat16):
-            outputs = super().forward(inputs)
-        return outputs.float()
+    if not bf16_available():
+        raise ValueError(f"{option}=True needs a GPU or a CPU with bf16 instructions (AVX512-BF16 / AMX-BF16); this one has none")
 
 
 class MetraPolicy(SACPolicy):
@@ -81,8 +82,8 @@ class MetraPolicy(SACPolicy):
         bf16_matmuls: bool = False,
         **kwargs: Any,
     ) -> None:
-        if bf16_matmuls and not (cpu_has_bf16() or th.cuda.is_available()):
-            raise ValueError("bf16_matmuls=True needs a GPU or a CPU with bf16 instructions (AVX512-BF16 / AMX-BF16); this one has none")
+        if bf16_matmuls:
+            require_bf16("bf16_matmuls")
         self.actor_activation_fn = actor_activation_fn
         self.bf16_matmuls = bf16_matmuls
         super().__init__(
