@@ -144,7 +144,6 @@ class SkillDictReplayBuffer(BaseBuffer):
             key: np.zeros((self.buffer_size, self.n_envs, *space.shape), dtype=space.dtype)
             for key, space in observation_space.spaces.items()
         }
-        self.observations_on_device = self._place_observations(observations_on_device)
         self.actions = np.zeros((self.buffer_size, self.n_envs, self.action_dim), dtype=np.float32)
         self.rewards = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
         self.dones = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
@@ -153,21 +152,20 @@ class SkillDictReplayBuffer(BaseBuffer):
         self.handle_timeout_termination = handle_timeout_termination
         #: (slot, env) -> the next observation of an episode's last transition
         self.final_next_observations: dict[tuple[int, int], dict[str, np.ndarray | th.Tensor]] = {}
+        self.observations_on_device = False
+        if self._wants_observations_on_device(observations_on_device):
+            self._move_to_device()
 
-    def _place_observations(self, on_device: bool | str) -> bool:
-        """Move the observation arrays to ``self.device`` as tensors if ``on_device`` says so; whether it did."""
+    def _wants_observations_on_device(self, on_device: bool | str) -> bool:
+        """Whether ``on_device`` asks for the observations on ``self.device`` ("auto": CUDA, and they fit)."""
         if on_device not in (True, False, "auto"):
             raise ValueError(f"observations_on_device must be True, False or 'auto', got {on_device!r}")
-        if on_device == "auto":
-            if self.device.type != "cuda":
-                return False
-            free, _ = th.cuda.mem_get_info(self.device)
-            if sum(array.nbytes for array in self.observations.values()) > free // 2:
-                return False
-        elif not on_device:
+        if on_device != "auto":
+            return bool(on_device)
+        if self.device.type != "cuda":
             return False
-        self.observations = {key: th.from_numpy(array).to(self.device) for key, array in self.observations.items()}
-        return True
+        free, _ = th.cuda.mem_get_info(self.device)
+        return sum(array.nbytes for array in self.observations.values()) <= free // 2
 
     @property
     def nbytes(self) -> int:
