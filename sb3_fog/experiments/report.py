@@ -91,12 +91,16 @@ def _scale(metric: str) -> float:
     return 100.0 if metric in PERCENT_SHARES else 1.0
 
 
+def _folders(root: str | Path | Sequence[str | Path]) -> list[str | Path]:
+    """One folder or several, as a list."""
+    return [root] if isinstance(root, (str, Path)) else list(root)
+
+
 def collect_reports(root: str | Path | Sequence[str | Path]) -> tuple[list[dict[str, Any]], list[Path]]:
     """Every training ``metrics.json`` under ``root`` (a folder, or several), and the other
     ``metrics.json`` files it skipped (``sb3-fog eval`` writes some without a config)."""
-    roots = [root] if isinstance(root, (str, Path)) else list(root)
     reports, skipped = [], []
-    for path in (path for folder in roots for path in sorted(Path(folder).rglob("metrics.json"))):
+    for path in (path for folder in _folders(root) for path in sorted(Path(folder).rglob("metrics.json"))):
         try:
             report = json.loads(path.read_text(encoding="utf-8"))
         except json.JSONDecodeError:
@@ -509,7 +513,7 @@ def write_report(
     :raises FileNotFoundError: no training ``metrics.json`` under ``root`` (or none evaluated at ``at_steps``).
     :raises ReportError: several folders and no ``out``; two runs of one group with the same seed.
     """
-    roots = [root] if isinstance(root, (str, Path)) else list(root)
+    roots = _folders(root)
     if not roots:
         raise ReportError("no folder to report")
     if len(roots) > 1 and out is None:
