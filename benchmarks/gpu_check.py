@@ -60,7 +60,6 @@ import os  # noqa: E402
 import platform  # noqa: E402
 import shlex  # noqa: E402
 import signal  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -73,6 +72,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
+from machine import cpu_model  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402
@@ -156,16 +156,6 @@ def free_memory(device: th.device) -> None:
     if device.type == "cuda":
         th.cuda.empty_cache()
 
-
-def cpu_model() -> str:
-    try:
-        lines = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout.splitlines()
-    except (OSError, subprocess.SubprocessError):
-        lines = []
-    for line in lines:
-        if line.startswith("Model name:"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
 
 
 def describe_device(device: th.device, threads: int) -> dict[str, Any]:

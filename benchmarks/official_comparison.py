@@ -36,6 +36,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from machine import cpu_model
+
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "official_comparison.json"
 EPOCH_STEPS = 8 * 200
@@ -47,13 +49,6 @@ OFFICIAL_FLAGS = (
     "--n_epochs_per_eval {never}"
 )
 
-
-def cpu_model() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return platform.processor() or "unknown"
-    return next((line.split(":", 1)[1].strip() for line in out.splitlines() if line.startswith("Model name")), "unknown")
 
 
 def official_ready(port: Path | None) -> str | None:

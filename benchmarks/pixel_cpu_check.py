@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
-import subprocess
 from pathlib import Path
 from typing import Any
 
 import torch as th
+from machine import cpu_model
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -37,10 +36,6 @@ RESULTS = Path(__file__).parent / "results" / "pixel_cpu_check.json"
 #: What the JSON keeps of each evaluation.
 KEPT = ("state_coverage", "region_share", "region_state_share", "safe_state_coverage", "mean_score", "flip_percentage")
 
-
-def cpu_model() -> str:
-    lines = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout.splitlines()
-    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("Model name")), platform.processor())
 
 
 def evaluate_run(run: Path) -> tuple[str, SkillEvaluation, dict[str, Any]]:

@@ -28,6 +28,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch as th
+from machine import cpu_model
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog import METRA, FoGWrapper, evaluate_skills
@@ -42,10 +43,6 @@ VARIANTS = {
     "bf16_all": {"bf16_cnns": True, "policy_kwargs_extra": {"bf16_matmuls": True}},
 }
 
-
-def cpu_model() -> str:
-    with open("/proc/cpuinfo") as cpuinfo:
-        return next((line.split(":", 1)[1].strip() for line in cpuinfo if line.startswith("model name")), "unknown")
 
 
 def make_env(seed: int) -> FoGWrapper:

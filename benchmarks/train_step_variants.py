@@ -29,6 +29,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym  # noqa: E402
 import torch as th  # noqa: E402
+from machine import cpu_model  # noqa: E402
 from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.logger import configure  # noqa: E402
 
@@ -67,10 +68,6 @@ def build_pixels(width: int, variant: tuple[dict, dict], seed: int, size: int, c
     model.set_logger(configure(None, []))
     return model
 
-
-def cpu_model() -> str:
-    with open("/proc/cpuinfo") as cpuinfo:
-        return next((line.split(":", 1)[1].strip() for line in cpuinfo if line.startswith("model name")), "unknown")
 
 
 def main() -> None:
