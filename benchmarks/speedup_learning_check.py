@@ -8,6 +8,10 @@ share, with lambda, alpha and phi's loss. Run it once per version of the code, s
 that only reorders floating-point rounding gives curves that stay within seed noise.
 
     python benchmarks/speedup_learning_check.py --epochs 300 --seed 0 --out after_seed0.json
+
+``--width 1024`` runs the paper's 2 x 1024 networks (policy, critics and phi) and ``--bf16`` turns on
+``policy_kwargs={"bf16_matmuls": True}`` (the actor's hidden layers and the Qs under bf16 autocast):
+the fp32 and bf16 runs of one seed, side by side, are bf16's learning check at that width.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym  # noqa: E402
 import torch as th  # noqa: E402
+from machine import cpu_model  # noqa: E402  (benchmarks/machine.py, beside this script)
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 
@@ -57,6 +62,8 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=300)
     parser.add_argument("--eval-every", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--width", type=int, default=256, help="hidden width of the 2-layer policy, critics and phi")
+    parser.add_argument("--bf16", action="store_true", help="policy_kwargs bf16_matmuls=True (needs bf16 instructions)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     th.set_num_threads(1)
@@ -64,11 +71,17 @@ def main() -> None:
     def make() -> FoGWrapper:
         return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, state_normalization="preset")
 
-    model = METRA("MlpPolicy", make_vec_env(make, n_envs=8, seed=args.seed), policy_kwargs={"net_arch": [256, 256]},
-                  phi_net_arch=(256, 256), train_freq=(200, "step"), seed=args.seed, device="cpu")
+    width = [args.width, args.width]
+    policy_kwargs: dict = {"net_arch": width}
+    if args.bf16:  # only when asked: the key is unknown to code from before bf16 (the "before" side)
+        policy_kwargs["bf16_matmuls"] = True
+    model = METRA("MlpPolicy", make_vec_env(make, n_envs=8, seed=args.seed), policy_kwargs=policy_kwargs,
+                  phi_net_arch=tuple(width), train_freq=(200, "step"), seed=args.seed, device="cpu")
     points: list[dict] = []
     model.learn(args.epochs * EPOCH, callback=Curve(args.eval_every, points))
-    args.out.write_text(json.dumps({"code": sb3_fog.__file__, "seed": args.seed, "epochs": args.epochs, "curve": points}, indent=1))
+    record = {"code": sb3_fog.__file__, "seed": args.seed, "epochs": args.epochs, "width": args.width,
+              "bf16_matmuls": args.bf16, "cpu": cpu_model(), "load_average_end": os.getloadavg(), "curve": points}
+    args.out.write_text(json.dumps(record, indent=1))
 
 
 if __name__ == "__main__":
