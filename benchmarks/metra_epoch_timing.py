@@ -36,7 +36,14 @@ EPISODE = 200
 TRAJECTORIES = 8
 
 
-def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int, bf16: bool = False) -> METRA | FoG:
+def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int, bf16: bool = False,
+          plain_adam: bool = False) -> METRA | FoG:
+    """METRA, or FoG with the paper's HalfCheetah score at N = 2, at METRA's schedule.
+
+    ``bf16`` turns on ``bf16_matmuls``; ``plain_adam`` turns fused Adam off for the policy and phi.
+    Neither key is passed unless asked, so the same call builds models of sb3_fog checkouts from
+    before bf16 and fused Adam (``parameter_hash.py`` runs against one).
+    """
     score = halfcheetah_front_tip_upright() if method == "fog" else None
 
     def make() -> FoGWrapper:
@@ -45,10 +52,19 @@ def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int,
     env = make_vec_env(make, n_envs=n_envs) if n_envs > 1 else make()
     train_freq = (EPISODE * TRAJECTORIES // n_envs, "step") if n_envs > 1 else (TRAJECTORIES, "episode")
     algorithm = FoG if method == "fog" else METRA
-    return algorithm(
-        "MlpPolicy", env, policy_kwargs={"net_arch": [width, width], "bf16_matmuls": bf16}, phi_net_arch=(width, width),
+    policy_kwargs: dict[str, Any] = {"net_arch": [width, width]}
+    if bf16:
+        policy_kwargs["bf16_matmuls"] = True
+    if plain_adam:
+        policy_kwargs["optimizer_kwargs"] = {"fused": False}  # also accepted by code without fused Adam
+    model = algorithm(
+        "MlpPolicy", env, policy_kwargs=policy_kwargs, phi_net_arch=(width, width),
         learning_starts=learning_starts, train_freq=train_freq, seed=seed, device="cpu",
     )
+    if plain_adam:
+        for group in model.phi.optimizer.param_groups:  # read at every step, also by older code
+            group["fused"] = False
+    return model
 
 
 class EpochTimer:

@@ -19,14 +19,10 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym  # noqa: E402
 import torch as th  # noqa: E402
-from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
+from metra_epoch_timing import EPISODE, TRAJECTORIES, build  # noqa: E402  (beside this script)
 
 import sb3_fog  # noqa: E402
-from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402
-from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
-from sb3_fog.scores import halfcheetah_front_tip_upright  # noqa: E402
 
 
 def main() -> None:
@@ -38,22 +34,8 @@ def main() -> None:
     parser.add_argument("--method", choices=["metra", "fog"], default="metra")
     args = parser.parse_args()
     th.set_num_threads(1)
-    policy_kwargs: dict = {"net_arch": [args.width, args.width]}
-    if args.plain_adam:
-        policy_kwargs["optimizer_kwargs"] = {"fused": False}  # also accepted by code without fused Adam
-    score = halfcheetah_front_tip_upright() if args.method == "fog" else None
-
-    def make() -> FoGWrapper:
-        return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=16, score=score, score_every=2, state_normalization="preset")
-
-    env = make_vec_env(make, n_envs=8)
-    algorithm = FoG if args.method == "fog" else METRA
-    model = algorithm("MlpPolicy", env, policy_kwargs=policy_kwargs, phi_net_arch=(args.width, args.width),
-                  learning_starts=10_000, train_freq=(200, "step"), seed=args.seed, device="cpu")
-    if args.plain_adam:
-        for group in model.phi.optimizer.param_groups:  # read at every step, also by older code
-            group["fused"] = False
-    model.learn(args.epochs * 8 * 200)
+    model = build(args.method, args.width, n_envs=8, seed=args.seed, learning_starts=10_000, plain_adam=args.plain_adam)
+    model.learn(args.epochs * EPISODE * TRAJECTORIES)
     digest = hashlib.sha256()
     for parameter in [*model.policy.parameters(), *model.phi.parameters()]:
         digest.update(parameter.detach().cpu().numpy().tobytes())
