@@ -1,20 +1,29 @@
 """The human-judge kit: export a blind study, serve it to hostile clients, click in headless Chromium, tally."""
 
+import functools
 import http.client
+import io
 import json
 import shutil
 import socket
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 from conftest import tiny_fog
+from PIL import Image, ImageSequence
 
+import sb3_fog.judge.export
 from sb3_fog import FoGWrapper
 from sb3_fog.judge import AnswerLog, export_questionnaire, serve_questionnaire, tally
 from sb3_fog.judge.__main__ import main
+from sb3_fog.judge.export import pad_gif
 from sb3_fog.judge.server import MAX_BODY_BYTES
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -48,14 +57,20 @@ def served(study, tmp_path):
     server.server_close()
 
 
-def request(port, method, path, body=None, headers=None):
+def exchange(port, method, path, body=None, headers=None):
+    """The status, headers and body of one request to 127.0.0.1 (10 s at most)."""
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
     try:
         connection.request(method, path, body=body, headers=headers or {})
         response = connection.getresponse()
-        return response.status, response.read()
+        return response.status, response.headers, response.read()
     finally:
         connection.close()
+
+
+def request(port, method, path, body=None, headers=None):
+    status, _, content = exchange(port, method, path, body, headers)
+    return status, content
 
 
 def post(port, answer, content_type="application/json"):
@@ -110,6 +125,123 @@ def test_the_server_serves_the_page_and_media_only(served, study):
         assert status == 404, path
         assert b"twisted" not in body and b"FoG" not in body and b"left_model" not in body, path
     assert request(port, "POST", "/pairs.json", b"{}", {"Content-Type": "application/json"})[0] == 404
+
+
+class QuietStaticHandler(SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):  # noqa: A002
+        pass
+
+
+@contextmanager
+def static_server(public):
+    """Python's own static server (``python -m http.server``) on ``public``, at 127.0.0.1 on a free port."""
+    server = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(QuietStaticHandler, directory=str(public)))
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield server.server_address[1]
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=10)
+
+
+def media_files(public):
+    return sorted(path for path in (public / "media").iterdir() if path.suffix == ".gif")
+
+
+def frames(data):
+    return [np.asarray(frame.convert("RGB")) for frame in ImageSequence.Iterator(Image.open(io.BytesIO(data)))]
+
+
+def same_frames(data, other):
+    ours, theirs = frames(data), frames(other)
+    return len(ours) == len(theirs) > 1 and all(np.array_equal(a, b) for a, b in zip(ours, theirs))
+
+
+def test_a_static_server_on_public_lists_no_folder(study):
+    public = study.folder / "public"
+    names = [path.name for path in media_files(public)]
+    assert len(names) == 2 * N_PAIRS
+    folders = ["/" + path.relative_to(public).as_posix() for path in public.rglob("*") if path.is_dir()]
+    assert folders == ["/media"]
+    with static_server(public) as port:
+        status, page = request(port, "GET", "/")
+        assert status == 200 and page == study.page.read_bytes()  # the page, which shows the media in pairs
+        for folder in folders:
+            assert request(port, "GET", folder)[0] == 301  # to folder + "/"
+            for path in (f"{folder}/", f"{folder}/?C=M;O=A"):
+                status, body = request(port, "GET", path)
+                assert status == 200 and b"Directory listing" not in body and b".gif" not in body, path
+                assert not any(name.encode() in body for name in names), path
+
+
+def test_a_static_server_on_public_gives_all_media_one_date_and_one_size(study):
+    public = study.folder / "public"
+    files = media_files(public)
+    assert {f"media/{path.name}" for path in files} == {pair[side] for pair in study.pairs for side in ("left", "right")}
+    assert len({path.stat().st_mtime_ns for path in files}) == 1
+    assert len({path.stat().st_size for path in files}) == 1
+    with static_server(public) as port:
+        seen = set()
+        for path in files:
+            for method in ("HEAD", "GET"):
+                status, headers, body = exchange(port, method, f"/media/{path.name}")
+                assert status == 200, (method, path.name)
+                seen.add((headers["Last-Modified"], headers["Content-Length"], headers.get("ETag")))
+            assert body == path.read_bytes() and len(frames(body)) > 1  # still an animated GIF
+    assert len(seen) == 1, seen
+
+
+def fake_video(written, n_frames, model, env_source, skills, path, **kwargs):
+    """Writes a GIF whose size gives its model away (``n_frames[id(model)]`` frames) and notes the call."""
+    noise = np.random.default_rng(len(written)).integers(0, 256, (n_frames[id(model)], 8, 8, 3), dtype=np.uint8)
+    first, *rest = [Image.fromarray(frame) for frame in noise]
+    first.save(path, save_all=True, append_images=rest, duration=40, loop=0)
+    written.append((model, Path(path), kwargs["seed"], Path(path).read_bytes()))
+    return Path(path)
+
+
+def test_the_export_writes_both_models_media_in_a_random_order_and_makes_them_alike(models, tmp_path, monkeypatch):
+    written = []
+    n_frames = {id(model): 2 + 3 * index for index, model in enumerate(models.values())}
+    monkeypatch.setattr(sb3_fog.judge.export, "record_skill_video", functools.partial(fake_video, written, n_frames))
+    n_pairs = 8
+    study = export_questionnaire(models, render_env, tmp_path / "study", "twisted", n_pairs=n_pairs, seed=0)
+    public = study.folder / "public"
+    files = media_files(public)
+    assert len({len(original) for *_, original in written}) == 2  # as written, the sizes told the models apart
+    # one time (access and modification) and one size; nothing has been read since the export
+    assert len({(path.stat().st_mtime_ns, path.stat().st_atime_ns, path.stat().st_size) for path in files}) == 1
+    names = {id(model): name for name, model in models.items()}
+    order = [names[id(model)] for model, *_ in written]
+    runs = 1 + sum(a != b for a, b in zip(order, order[1:]))
+    assert sorted(order) == sorted([*models] * n_pairs)
+    assert runs > 2, order  # not one model's videos, then the other's
+    # the key still says which model each file shows, and each model's episodes are seeded as before
+    model_of = {pair[side]: pair[f"{side}_model"] for pair in study.pairs for side in ("left", "right")}
+    for model, path, _, original in written:
+        assert model_of[path.relative_to(public).as_posix()] == names[id(model)]
+        assert same_frames(path.read_bytes(), original)  # the padding changed no frame
+    for name in models:
+        assert sorted(seed for model, _, seed, _ in written if names[id(model)] == name) == list(range(n_pairs))
+
+
+def test_pad_gif_reaches_every_size_and_keeps_the_frames():
+    noise = np.random.default_rng(0).integers(0, 256, (3, 6, 6, 3), dtype=np.uint8)
+    buffer = io.BytesIO()
+    first, *rest = [Image.fromarray(frame) for frame in noise]
+    first.save(buffer, format="GIF", save_all=True, append_images=rest, duration=40, loop=0)
+    data = buffer.getvalue()
+    for extra in range(5, 700):
+        padded = pad_gif(data, len(data) + extra)
+        assert len(padded) == len(data) + extra
+        assert same_frames(padded, data), extra
+    for extra in range(5):
+        with pytest.raises(ValueError, match="at least"):
+            pad_gif(data, len(data) + extra)
+    with pytest.raises(ValueError, match="not a GIF"):
+        pad_gif(b"\x89PNG\r\n\x1a\n;", 100)
 
 
 HOSTILE_ANSWERS = [

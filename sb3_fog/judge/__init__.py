@@ -5,7 +5,8 @@ more twisted?"). This package exports such a study and reads it back, blind:
 
 1. :func:`export_questionnaire`: ``n_pairs`` random skills of each model, one GIF each under a
    random name, paired at random with a random left/right order; ``pairs.json`` keeps which model
-   is which, outside ``public/`` (the page and its media: :mod:`sb3_fog.judge.study`);
+   is which, outside ``public/`` (the page and its media, which a static server can serve blind too:
+   one size, one timestamp, no listings, written in a random order; :mod:`sb3_fog.judge.study`);
 2. :func:`serve_questionnaire`: serves the page and its media only; each click is POSTed to
    ``/answer``, checked and appended to ``answers.jsonl`` (:mod:`sb3_fog.judge.server`; the page
    also keeps the answers and offers them as a download, for when it is opened without the server);

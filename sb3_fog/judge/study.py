@@ -7,10 +7,28 @@
       answers.jsonl       every participant's answers, one JSON object a line (never served)
       public/index.html   the questionnaire page
       public/media/       the GIFs, under random names that say nothing about the model
+      public/media/index.html   an empty page, shown by static servers in place of a listing
 
 Only ``public/`` is meant for participants: :func:`sb3_fog.judge.serve_questionnaire` serves the
-page and the media files the key lists, and nothing else; any static server pointed at ``public/``
-keeps the study blind too.
+page and the media files the key lists, and nothing else. A static server pointed at ``public/``
+(``python -m http.server``, nginx, Apache) serves every file there; what it shows does not split the
+media by model (tested with Python's ``http.server``):
+
+- listings: every folder of ``public/`` has an ``index.html``, which such servers serve in place of
+  a listing (a server set to list folders anyway would list ``media/``: random names, one date, one size);
+  the page itself shows every GIF, in pairs of one of each model, in a random left/right order;
+- names: 128 random bits each, drawn independently of the model;
+- ``Last-Modified``, and the ``ETag`` that nginx and Apache derive from the time and the size: every
+  file and folder of ``public/`` gets one modification and access time (whole seconds) once all is
+  written (reading a file later moves its access time, which servers do not show);
+- ``Content-Length``: every GIF is padded to one size by a comment block, which decoders skip;
+- creation order (inode numbers, birth times, Apache's ``FileETag INode`` where configured): the
+  GIFs are written in a random order of both models', not one model after the other.
+
+What does not hold: the frames are the models' videos, so whoever decodes the files can still group
+them by what they show (how the bodies move, how long an episode lasts before it ends, the
+palette), as watching them can; and on the machine itself, the change times (``ctime``, which no
+call can set, and no server shows) follow the order the timestamps were set in, that of the names.
 """
 
 from __future__ import annotations
