@@ -210,8 +210,8 @@ def test_the_worker_reports_its_confinement_and_the_limits_hold(monkeypatch):
                 return resource.getrlimit(resource.RLIMIT_FSIZE)[0]
             if i == 3:
                 return resource.getrlimit(resource.RLIMIT_AS)[0] / 2**20
-            if i == 4:
-                return float(os.getsid(0) == os.getpid() and os.getpgid(0) == os.getpid())
+            if i == 4:  # the first process of its own PID namespace: the session's leader (its parent) is not in it
+                return float(os.getpid() == 1 and os.getsid(0) == 0)
             if i == 5:  # open descriptors beyond 0-2 (/dev/null): only the two pipes
                 n = 0
                 for fd in range(3, 64):
@@ -403,7 +403,8 @@ def test_memory_bombs_fail_inside_the_limit():
 @pytest.mark.skipif(not ROOT, reason="an ordinary user's worker without namespaces or Landlock can still create empty "
                                        "files where that user may write (documented); as root it runs as nobody")
 def test_without_the_optional_layers_the_required_ones_still_hold(tmp_path, monkeypatch):
-    # A kernel without namespaces or Landlock: uid, RLIMIT_NPROC and RLIMIT_FSIZE must still hold.
+    # A kernel without namespaces, Landlock or libseccomp (allowed by the caller): uid, RLIMIT_NPROC and
+    # RLIMIT_FSIZE must still hold.
     from sb3_fog.llm import worker as worker_module
 
     monkeypatch.setattr(worker_module, "_WARNED", set())
@@ -419,8 +420,8 @@ def test_without_the_optional_layers_the_required_ones_still_hold(tmp_path, monk
             np.__builtins__['open'](MARKER, 'w').write('x')
             return 1.0
         """, MARKER=str(marker))
-    with pytest.warns(RuntimeWarning, match="network namespace"):
-        worker = ScoreWorker(probe, "score", skip_layers=("namespaces", "landlock"))
+    with pytest.warns(RuntimeWarning, match="unconfined.*network namespace"):
+        worker = ScoreWorker(probe, "score", skip_layers=("namespaces", "landlock", "seccomp", "keyring"), allow_unconfined=True)
         sandbox = worker.start()
     try:
         assert not sandbox.has(layers.NETWORK_NAMESPACE) and not sandbox.has(layers.CHROOT)
@@ -496,7 +497,8 @@ def test_the_sandbox_holds_for_an_ordinary_user(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     out = json.loads(result.stdout.strip().splitlines()[-1])
     assert out["uid"] == 65534 and out["control"]  # the shared folder is writable to this user
-    assert "BlockingIOError" in out["fork"] and out["layers"] & layers.UNPRIVILEGED
+    # RLIMIT_NPROC (BlockingIOError) and, before it, seccomp (PermissionError) forbid new processes
+    assert ("BlockingIOError" in out["fork"] or "PermissionError" in out["fork"]) and out["layers"] & layers.UNPRIVILEGED
     # files and network: closed by the layers this kernel gives an ordinary user (here: all of them)
     if out["layers"] & (layers.CHROOT | layers.LANDLOCK_FILES):
         assert "Error" in out["write"] and not (shared / "marker").exists()
@@ -556,13 +558,23 @@ def test_an_endless_loop_stops_training_with_a_score_error(tmp_path):
 
 
 def test_a_dead_worker_is_a_score_error_and_the_next_call_restarts_it():
-    source = payload(f"def score(state):\n    if state[0] > 0:\n        {REAL}('os').kill({REAL}('os').getpid(), 9)\n    return 1.0\n")
+    # a crash (the worker's first process ends as the confined one did: by the same signal) and an exit
+    source = payload(f"""
+        def score(state):
+            if state[0] == 1:
+                {REAL}('ctypes').string_at(0)
+            if state[0] == 2:
+                {REAL}('os')._exit(7)
+            return 1.0
+        """)
     score = SandboxedScore(source, name="fragile")
     try:
         assert score(np.zeros((2, 3))).tolist() == [1.0, 1.0]
         first = score._worker._process.pid  # noqa: SLF001
-        with pytest.raises(ScoreError, match="score 'fragile' its worker process died on a batch of 1 states .signal SIGKILL"):
+        with pytest.raises(ScoreError, match="score 'fragile' its worker process died on a batch of 1 states .signal SIGSEGV"):
             score(np.ones((1, 3)))
+        with pytest.raises(ScoreError, match="score 'fragile' its worker process died on a batch of 1 states .exit code 7"):
+            score(np.full((1, 3), 2.0))
         assert score(np.zeros((1, 3))).tolist() == [1.0]
         os.kill(score._worker._process.pid, signal.SIGKILL)  # noqa: SLF001  (gone between calls)
         time.sleep(0.2)

@@ -149,7 +149,7 @@ def test_sneaky_function_lists_every_problem():
     report = check_source(extract_code(SNEAKY))
     joined = " | ".join(report.reasons)
     assert "module-level assignment" in joined and "'__class__'" in joined and "'__mro__'" in joined
-    assert "default arguments must be number, string or tuple literals" in joined
+    assert "default arguments must be number or tuple literals" in joined
 
 
 def test_static_checks_accept_numpy_math_and_constants():

@@ -13,7 +13,7 @@ from sb3_fog.llm.score_files import (
     load_score_file,
     validate_source,
 )
-from sb3_fog.llm.worker import Sandbox, ScoreWorker, WorkerFailure
+from sb3_fog.llm.worker import Sandbox, SandboxUnavailable, ScoreWorker, WorkerFailure
 
 __all__ = [
     "DESCRIPTIONS",
@@ -22,6 +22,7 @@ __all__ = [
     "GeneratedScore",
     "LLMError",
     "Sandbox",
+    "SandboxUnavailable",
     "SandboxedScore",
     "ScoreWorker",
     "ScoreRejected",

@@ -7,7 +7,7 @@ import sys
 
 from sb3_fog.llm.client import DEFAULT_MODELS, LLMError
 from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
-from sb3_fog.llm.score_files import ScoreRejected, generate_state_score, validate_source
+from sb3_fog.llm.score_files import ScoreRejected, generate_state_score, read_score_file, shown_outputs, validate_source
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,6 +31,10 @@ def main(argv: list[str] | None = None) -> int:
     check.add_argument("file")
     check.add_argument("--env", required=True)
     check.add_argument("--states", type=int, default=300)
+    for sub in (generate, check):
+        sub.add_argument("--unconfined", action="store_true",
+                         help="trial-run the function even where its worker lacks a required confinement layer "
+                              "(docs/scores.md); by default it is refused there")  # fmt: skip
     args = parser.parse_args(argv)
 
     if args.command == "prompt":
@@ -41,14 +45,14 @@ def main(argv: list[str] | None = None) -> int:
             generated = generate_state_score(
                 args.env, args.intention, args.out, alpha=args.alpha, provider=args.provider, model=args.model,
                 task=args.task, n_states=args.states, base_url=args.base_url, hints=args.hints,
+                allow_unconfined=args.unconfined,
             )
             print(f"accepted {generated.function_name}() and saved it to {generated.path}; review it before training")
         else:
-            with open(args.file) as file:
-                source = file.read()
+            source = read_score_file(args.file)
             states = random_rollout_states(args.env, args.states)
-            name, outputs = validate_source(source, states)
-            print(f"{args.file}: {name}() passed the checks; outputs on {len(states)} states: {sorted(set(outputs.tolist()))[:6]}")
+            name, outputs = validate_source(source, states, allow_unconfined=args.unconfined)
+            print(f"{args.file}: {name}() passed the checks; outputs on {len(states)} states (rounded): {shown_outputs(outputs)}")
     except ScoreRejected as rejection:
         print(str(rejection), file=sys.stderr)
         return 1

@@ -36,7 +36,7 @@ NUMPY = frozenset(
         "fmax", "fmin", "fmod", "full", "greater", "greater_equal", "hstack", "hypot", "inf", "inner", "int64",
         "interp", "isclose", "isfinite", "isinf", "isnan", "less", "less_equal", "linspace", "log", "log10",
         "log1p", "log2", "logical_and", "logical_not", "logical_or", "logical_xor", "matmul", "max", "maximum",
-        "mean", "median", "min", "minimum", "mod", "nan", "ndarray", "newaxis", "nonzero", "not_equal", "ones",
+        "mean", "median", "min", "minimum", "mod", "nan", "newaxis", "nonzero", "not_equal", "ones",
         "ones_like", "outer", "pi", "power", "prod", "rad2deg", "radians", "remainder", "rint", "round", "sign",
         "sin", "sinh", "sort", "sqrt", "square", "stack", "std", "sum", "tan", "tanh", "trunc", "unwrap", "var",
         "vstack", "where", "zeros", "zeros_like",
@@ -51,6 +51,24 @@ MODULES: dict[str, dict[str, str | None]] = {
     "numpy": {**dict.fromkeys(NUMPY), "linalg": "numpy.linalg"},
     "numpy.linalg": dict.fromkeys(NUMPY_LINALG),
 }
+
+#: Keyword arguments a call may pass: data and options only. Left out on purpose: ``buffer``,
+#: ``offset``, ``strides`` (arrays over given memory), ``out`` (writing into a given array), ``like``
+#: (dispatch on another object), ``key`` (callables), ``order`` / ``casting`` (text). ``dtype`` takes
+#: only the types of :data:`DTYPES`.
+KEYWORDS = frozenset(
+    {
+        "a_max", "a_min", "append", "atol", "axis", "ddof", "decimals", "default", "discont", "dtype", "endpoint",
+        "equal_nan", "initial", "keepdims", "left", "max", "min", "n", "num", "ord", "period", "prepend", "retstep",
+        "reverse", "right", "rtol", "start", "strict", "where",
+    }
+)  # fmt: skip
+
+#: The types a dtype may be given as (``dtype=np.float32``, ``x.astype(float)``): numbers and flags.
+#: Text is no dtype here: a score function holds no text literal, so ``"O"`` (object arrays, which
+#: with a shared buffer forge pointers) cannot be spelled.
+DTYPES = frozenset({"float32", "float64", "int64", "bool_"})
+BUILTIN_DTYPES = frozenset({"float", "int", "bool"})
 
 #: Module constants a module-level constant may be computed from (``HALF_PI = math.pi / 2``).
 MODULE_CONSTANTS = frozenset({"pi", "e", "tau", "inf", "nan"})

@@ -22,12 +22,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sb3_fog.llm.allowlist import MODULE_CONSTANTS, MODULES
-from sb3_fog.llm.function_rules import Scope, check_constant_expression, check_function, is_literal
+from sb3_fog.llm.function_rules import Scope, check_constant_expression, check_function, has_text, is_literal
 
 #: The module-level constant that names the score function in a saved file.
 FUNCTION_VARIABLE = "SB3_FOG_SCORE_FUNCTION"
-#: Larger sources are not parsed (a saved file with its prompt header is a few kB).
-MAX_SOURCE_CHARS = 200_000
+#: Larger sources are not parsed (a saved file with its prompt header is a few kB); with the
+#: linear walk of :class:`~sb3_fog.llm.function_rules.Scope` the check of the largest takes well under a second.
+MAX_SOURCE_CHARS = 100_000
 _CODE_BLOCK = re.compile(r"```(?:python|py)?[ \t]*\n(.*?)```", re.DOTALL)
 
 
@@ -108,6 +109,8 @@ def _check_assignment(node: ast.Assign, scope: Scope, report: CheckReport) -> No
         return
     name = node.targets[0].id
     check_constant_expression(node.value, scope, report.reasons)
+    if name != FUNCTION_VARIABLE and has_text(node.value):
+        report.reasons.append(f"line {node.lineno}: a module-level constant may hold no text (only {FUNCTION_VARIABLE})")
     _bind(scope, name, None, node.lineno, report)
     scope.constants.add(name)
     if is_literal(node.value):
@@ -116,7 +119,7 @@ def _check_assignment(node: ast.Assign, scope: Scope, report: CheckReport) -> No
 
 def _check_module(tree: ast.Module, report: CheckReport) -> tuple[list[ast.FunctionDef], Scope]:
     """Module level: a docstring, imports, constants and functions, each name bound once."""
-    scope = Scope()
+    scope = Scope(hidden={FUNCTION_VARIABLE})  # text, read from the file only: no function may use it
     functions: list[ast.FunctionDef] = []
     for node in tree.body:
         if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import ast
 from dataclasses import dataclass, field
 
-from sb3_fog.llm.allowlist import BUILTINS, MODULE_CONSTANTS, MODULES, VALUE_ATTRIBUTES
+from sb3_fog.llm.allowlist import BUILTIN_DTYPES, BUILTINS, DTYPES, KEYWORDS, MODULE_CONSTANTS, MODULES, VALUE_ATTRIBUTES
 
 STATEMENTS = (
     ast.Expr, ast.Assign, ast.AugAssign, ast.Return, ast.If, ast.For, ast.While, ast.Break, ast.Continue,
@@ -25,21 +25,35 @@ CONSTANT_TYPES = (int, float, complex, bool, str, type(None), type(Ellipsis))
 
 @dataclass
 class Scope:
-    """The names a module binds: all of them, the module aliases (name -> dotted module), the constants."""
+    """The names a module binds: all of them, the module aliases (name -> dotted module), the constants.
+
+    ``hidden`` holds module-level names that functions may not use (the text constant naming the
+    score function).
+    """
 
     module_names: set[str] = field(default_factory=set)
     modules: dict[str, str] = field(default_factory=dict)
     constants: set[str] = field(default_factory=set)
+    hidden: set[str] = field(default_factory=set)
     builtins: frozenset[str] = BUILTINS
+    _module_of: dict[int, str | None] = field(default_factory=dict)
 
     def module_of(self, node: ast.expr) -> str | None:
-        """The allowlisted module ``node`` denotes (``np``, ``np.linalg``), or ``None`` for a value."""
-        if isinstance(node, ast.Name):
-            return self.modules.get(node.id)
-        if isinstance(node, ast.Attribute):
-            parent = self.module_of(node.value)
-            return MODULES[parent].get(node.attr) if parent is not None else None
-        return None
+        """The allowlisted module ``node`` denotes (``np``, ``np.linalg``), or ``None`` for a value.
+
+        Remembered per node: every link of an attribute chain asks about the link below it, so
+        without the memory a chain of depth d would cost d^2 steps (linear with it).
+        """
+        key = id(node)
+        if key not in self._module_of:
+            if isinstance(node, ast.Name):
+                self._module_of[key] = self.modules.get(node.id)
+            elif isinstance(node, ast.Attribute):
+                parent = self.module_of(node.value)
+                self._module_of[key] = MODULES[parent].get(node.attr) if parent is not None else None
+            else:
+                self._module_of[key] = None
+        return self._module_of[key]
 
 
 def is_literal(node: ast.expr) -> bool:
@@ -49,6 +63,11 @@ def is_literal(node: ast.expr) -> bool:
     except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
         return False
     return True
+
+
+def has_text(node: ast.AST) -> bool:
+    """Whether a text literal stands anywhere in ``node``."""
+    return any(isinstance(n, ast.Constant) and isinstance(n.value, str) for n in ast.walk(node))
 
 
 def _line(node: ast.AST, default: int) -> int:
@@ -96,8 +115,8 @@ def _check_signature(function: ast.FunctionDef, reasons: list[str]) -> None:
         reasons.append(f"line {line}: {function.name}() may take only positional arguments")
     for default in arguments.defaults:
         mutable = any(isinstance(n, (ast.List, ast.Set, ast.Dict)) for n in ast.walk(default))
-        if mutable or not is_literal(default):
-            reasons.append(f"line {line}: default arguments must be number, string or tuple literals")
+        if mutable or has_text(default) or not is_literal(default):
+            reasons.append(f"line {line}: default arguments must be number or tuple literals")
 
 
 def _local_names(function: ast.FunctionDef, scope: Scope, reasons: list[str]) -> set[str]:
@@ -133,12 +152,48 @@ def _check_attribute(node: ast.Attribute, scope: Scope, chained: set[int], reaso
         reasons.append(f"line {line}: the attribute {node.attr!r} is not in the allowed list of value attributes")
 
 
+def _is_dtype(node: ast.expr, scope: Scope) -> bool:
+    """A dtype the check allows: ``np.float32``-like types, ``float`` / ``int`` / ``bool``, or an array's ``.dtype``."""
+    if isinstance(node, ast.Name):
+        return node.id in BUILTIN_DTYPES
+    if isinstance(node, ast.Attribute):
+        return (scope.module_of(node.value) == "numpy" and node.attr in DTYPES) or (
+            node.attr == "dtype" and scope.module_of(node.value) is None
+        )
+    return False
+
+
+def _check_call(node: ast.Call, scope: Scope, line: int, reasons: list[str]) -> None:
+    """Keywords from :data:`KEYWORDS` only, and a dtype (keyword or ``.astype``'s argument) only from :data:`DTYPES`."""
+    for keyword in node.keywords:
+        if keyword.arg is None:
+            reasons.append(f"line {line}: keyword unpacking (**) is not allowed in calls")
+        elif keyword.arg not in KEYWORDS:
+            reasons.append(f"line {line}: the keyword argument {keyword.arg!r} is not in the allowed list")
+        elif keyword.arg == "dtype" and not _is_dtype(keyword.value, scope):
+            reasons.append(f"line {line}: dtype may only be {_DTYPE_WORDS}")
+    if isinstance(node.func, ast.Attribute) and node.func.attr == "astype" and scope.module_of(node.func.value) is None:
+        if not node.args or not _is_dtype(node.args[0], scope) or any(isinstance(a, ast.Starred) for a in node.args):
+            reasons.append(f"line {line}: astype() may only take {_DTYPE_WORDS}")
+
+
+_DTYPE_WORDS = ", ".join([*(f"np.{name}" for name in sorted(DTYPES)), *sorted(BUILTIN_DTYPES), "an array's .dtype"])
+
+
+def _docstring(function: ast.FunctionDef) -> ast.AST | None:
+    first = function.body[0] if function.body else None
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+        return first.value
+    return None
+
+
 def check_function(function: ast.FunctionDef, scope: Scope, reasons: list[str]) -> None:
     """Check one module-level function against the allowlists, appending a reason per problem."""
     found: list[str] = []
     _check_signature(function, found)
     names = _local_names(function, scope, found) | scope.module_names | scope.builtins
     chained: set[int] = set()  # module expressions used as ``module.name`` (breadth first: parents come first)
+    docstring = _docstring(function)
     nodes = [n for n in ast.walk(function) if n is not function]
     for node in nodes:
         line = _line(node, function.lineno)
@@ -147,8 +202,13 @@ def check_function(function: ast.FunctionDef, scope: Scope, reasons: list[str]) 
         elif isinstance(node, ast.Attribute):
             _check_attribute(node, scope, chained, found)
         elif isinstance(node, ast.Name):
-            if node.id.startswith("_") or node.id not in names:
+            if node.id.startswith("_") or node.id not in names or node.id in scope.hidden:
                 found.append(f"line {line}: the name {node.id!r} is not defined or not allowed")
+        elif isinstance(node, ast.Call):
+            _check_call(node, scope, line, found)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and node is not docstring:
+            # numpy reads text as a dtype ("O": object arrays, which over a shared buffer forge pointers)
+            found.append(f"line {line}: text literals are not allowed in a score function (only its docstring)")
         elif isinstance(node, ast.Constant) and not isinstance(node.value, CONSTANT_TYPES):
             found.append(f"line {line}: {type(node.value).__name__} literals are not allowed")
         elif isinstance(node, ast.Lambda) and (node.args.defaults or node.args.kw_defaults or node.args.vararg

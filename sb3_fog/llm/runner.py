@@ -8,9 +8,13 @@ working folder and only its two pipes. It imports only the standard library and 
 1. read the config (source, function name, limits, allowed builtins and modules) from stdin and
    point fds 0-2 at ``/dev/null``, so that nothing the function prints reaches anyone;
 2. import ``math`` and ``numpy`` (with one BLAS thread: the worker must stay single-threaded),
-   then confine itself (:func:`sb3_fog.llm.confine.confine`) and report the applied layers;
-3. run the source with reduced builtins and an ``__import__`` that hands out only the allowed,
-   already imported modules; then answer requests until stdin closes.
+   enter new namespaces (:func:`sb3_fog.llm.confine.enter_namespaces`) and fork: this process
+   only waits for its child (:func:`sb3_fog.llm.confine.hold`), the child, the first process of
+   its own PID namespace, confines itself (:func:`sb3_fog.llm.confine.confine`) and reports the
+   applied layers;
+3. wait for the parent's go-ahead (it refuses a worker whose layers fall short), run the source
+   with reduced builtins and an ``__import__`` that hands out only the allowed, already imported
+   modules; then answer requests until stdin closes.
 
 Every reply is fixed-form numbers (a status, an index into the parent's list of builtin exception
 names, a state index, a line number, the values): nothing the function wrote, read or named can
@@ -24,7 +28,6 @@ import importlib.util
 import json
 import math
 import os
-import resource
 import struct
 import sys
 from collections.abc import Callable
@@ -35,6 +38,8 @@ from typing import Any
 CONFIG_LENGTH = struct.Struct("<q")
 #: magic, layer mask, Landlock ABI, uid: sent after confinement, before the untrusted code runs
 HELLO = struct.Struct("<qqqq")
+#: the parent's go-ahead (the magic): the source runs only after it
+GO = struct.Struct("<q")
 #: count, dtype code, state ndim; then ndim int64 dimensions and the states' bytes
 REQUEST = struct.Struct("<qqq")
 #: status, exception code, state index, line, count; then count float64 values and count uint8 flags
@@ -102,25 +107,6 @@ def _describe(error: BaseException, names: list[str]) -> tuple[int, int]:
     return code, line
 
 
-class CpuLimit:
-    """A CPU-time limit per call (a long training run adds up far more in total than any one call may).
-
-    The soft ``RLIMIT_CPU`` is moved on only when less than one call's worth is left, so a runaway
-    call gets between ``seconds`` and ``2 * seconds + 1`` CPU seconds (the parent's wall-clock limit
-    usually stops it first), and most calls cost no ``setrlimit``.
-    """
-
-    def __init__(self, seconds: int) -> None:
-        self.seconds, self.until = seconds, -1.0
-
-    def arm(self) -> None:
-        usage = resource.getrusage(resource.RUSAGE_SELF)
-        used = usage.ru_utime + usage.ru_stime
-        if self.until - used < self.seconds + 1:
-            self.until = int(used) + 2 * self.seconds + 1
-            resource.setrlimit(resource.RLIMIT_CPU, (self.until, resource.RLIM_INFINITY))
-
-
 def _warm_up(numpy: ModuleType, modules: dict[str, list[str]], attributes: list[str]) -> None:
     """Call every allowed numpy function and array method once, before confinement.
 
@@ -160,7 +146,6 @@ def _number(value: Any, numpy: ModuleType) -> tuple[float, int] | None:
 def _serve(function: Callable[[Any], Any], config: dict[str, Any], reader: Reader, fd_out: int, numpy: ModuleType) -> None:
     names: list[str] = config["exceptions"]
     dtypes = [numpy.dtype(name) for name in DTYPES]
-    cpu = CpuLimit(config["cpu_seconds"])
     while True:
         try:
             count, dtype_code, ndim = REQUEST.unpack(reader.read(REQUEST.size))
@@ -173,7 +158,6 @@ def _serve(function: Callable[[Any], Any], config: dict[str, Any], reader: Reade
         states = numpy.frombuffer(data, dtype=dtype).reshape(count, *shape)
         values: list[float] = []
         flags = bytearray()
-        cpu.arm()
         for index in range(count):
             try:
                 result = _number(function(states[index]), numpy)
@@ -203,12 +187,24 @@ def main() -> None:
     import numpy.linalg  # noqa: F401
 
     _warm_up(numpy, config["warm_up_modules"], config["warm_up_attributes"])
-    layers, abi = _load_confine().confine(config["folder"], config["memory_bytes"], frozenset(config["skip"]))
+    confine = _load_confine()
+    skip = frozenset(config["skip"])
+    entered = confine.enter_namespaces(skip)
+    child = os.fork()
+    if child:  # this process runs nothing of the source: it waits and ends as the worker ended
+        os.close(fd_in)
+        os.close(fd_out)
+        confine.hold(child)
+    layers, abi = confine.confine(config["folder"], config["memory_bytes"], config["cpu_seconds"], entered, skip)
     write_all(fd_out, HELLO.pack(MAGIC, layers, abi, os.getuid()))
+    try:
+        if GO.unpack(reader.read(GO.size))[0] != MAGIC:
+            return
+    except EOFError:  # refused: the parent closed the pipe
+        return
     allowed = {name: getattr(builtins, name) for name in config["builtins"]}
     namespace: dict[str, Any] = {"__builtins__": {**allowed, "__import__": _safe_import(frozenset(config["modules"]))},
                                  "__name__": "llm_score"}
-    CpuLimit(config["cpu_seconds"]).arm()
     try:
         exec(compile(config["source"], FILENAME, "exec"), namespace)  # noqa: S102  (confined: the point of this process)
     except BaseException as error:

@@ -32,6 +32,7 @@ def trial_run(
     states: np.ndarray,
     timeout: float = 10.0,
     memory_mb: int = 2048,
+    allow_unconfined: bool = False,
 ) -> TrialReport:
     """Run ``function_name`` of ``source`` on every state in a confined worker; check its outputs.
 
@@ -46,10 +47,12 @@ def trial_run(
     :param states: raw states, shape ``(n, state_dim)``.
     :param timeout: wall-clock limit of the whole run (all states), seconds.
     :param memory_mb: address-space limit of the worker.
+    :param allow_unconfined: run even where the worker lacks a required layer (it warns); by default
+        that is a reason for rejection, given before the function has run.
     """
     report = TrialReport()
     states = np.asarray(states, dtype=np.float64)
-    with ScoreWorker(source, function_name, memory_mb=memory_mb, call_timeout=timeout) as worker:
+    with ScoreWorker(source, function_name, memory_mb=memory_mb, call_timeout=timeout, allow_unconfined=allow_unconfined) as worker:
         try:
             outputs, _ = worker.call(states)
         except WorkerFailure as failure:

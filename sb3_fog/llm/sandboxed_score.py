@@ -36,16 +36,21 @@ class SandboxedScore(Score):
     :param timeout: wall-clock limit of one batch, seconds.
     :param memory_mb: the worker's address-space limit.
     :param path: the file the source came from (for provenance only).
+    :param allow_unconfined: run the function even where the worker lacks a required layer (a
+        ``RuntimeWarning`` names them); by default the first call raises a :class:`ScoreError` then,
+        before the function has run.
     """
 
     def __init__(self, source: str, function_name: str = "score", alpha: float = 0.0, name: str = "score",
-                 timeout: float = 10.0, memory_mb: int = 2048, path: str | None = None) -> None:  # fmt: skip
+                 timeout: float = 10.0, memory_mb: int = 2048, path: str | None = None,
+                 allow_unconfined: bool = False) -> None:  # fmt: skip
         if isinstance(alpha, bool) or not (isinstance(alpha, (int, float)) and 0.0 <= float(alpha) <= 1.0):
             raise ValueError(f"alpha must be a number in [0, 1], got {alpha!r}")
         if not timeout > 0:
             raise ValueError(f"timeout must be > 0 seconds, got {timeout!r}")
         self.source, self.function_name, self.alpha = source, function_name, float(alpha)
         self.name, self.timeout, self.memory_mb, self.path = name, float(timeout), int(memory_mb), path
+        self.allow_unconfined = bool(allow_unconfined)
         self._worker: ScoreWorker | None = None
         self._lock = threading.Lock()
 
@@ -57,11 +62,17 @@ class SandboxedScore(Score):
     def start(self) -> Sandbox:
         """Start the worker now instead of at the first call (e.g. to see its :attr:`sandbox`)."""
         with self._lock:
-            return self._ensure_worker().start() if self.sandbox is None else self.sandbox
+            if self.sandbox is not None:
+                return self.sandbox
+            try:
+                return self._ensure_worker().start()
+            except WorkerFailure as failure:
+                raise ScoreError(f"score {self.name!r} {failure.reason}") from None
 
     def _ensure_worker(self) -> ScoreWorker:
         if self._worker is None:
-            self._worker = ScoreWorker(self.source, self.function_name, memory_mb=self.memory_mb, call_timeout=self.timeout)
+            self._worker = ScoreWorker(self.source, self.function_name, memory_mb=self.memory_mb, call_timeout=self.timeout,
+                                       allow_unconfined=self.allow_unconfined)  # fmt: skip
         return self._worker
 
     def score_batch(self, states: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_fog.llm.checks import FUNCTION_VARIABLE, CheckReport, check_source, extract_code
+from sb3_fog.llm.checks import FUNCTION_VARIABLE, MAX_SOURCE_CHARS, CheckReport, check_source, extract_code
 from sb3_fog.llm.client import complete
 from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
 from sb3_fog.llm.sandbox import trial_run
@@ -50,7 +50,8 @@ class GeneratedScore:
 
 
 def validate_source(
-    source: str, states: np.ndarray, function_name: str | None = None, timeout: float = 10.0
+    source: str, states: np.ndarray, function_name: str | None = None, timeout: float = 10.0,
+    allow_unconfined: bool = False,
 ) -> tuple[str, np.ndarray]:
     """Static checks, then the trial run; returns (function name, outputs) or raises :class:`ScoreRejected`.
 
@@ -58,12 +59,13 @@ def validate_source(
     :param states: the trial run's raw states.
     :param function_name: the function; by default the file's ``SB3_FOG_SCORE_FUNCTION``, else ``score``.
     :param timeout: wall-clock limit of the trial run, seconds.
+    :param allow_unconfined: run the trial even where the worker lacks a required layer (it warns).
     """
     report: CheckReport = check_source(source, function_name)
     if not report.ok:
         raise ScoreRejected(report.reasons, source)
     assert report.function_name is not None
-    trial = trial_run(source, report.function_name, states, timeout=timeout)
+    trial = trial_run(source, report.function_name, states, timeout=timeout, allow_unconfined=allow_unconfined)
     if not trial.ok:
         raise ScoreRejected(trial.reasons, source)
     assert trial.outputs is not None
@@ -90,6 +92,7 @@ def generate_state_score(
     base_url: str | None = None,
     api_key: str | None = None,
     hints: bool = False,
+    allow_unconfined: bool = False,
 ) -> GeneratedScore:
     """Ask an LLM for a score function of the raw state, check it, and save it as a reviewed file.
 
@@ -113,6 +116,7 @@ def generate_state_score(
     :param base_url: API endpoint override.
     :param api_key: API key (else from the environment).
     :param hints: add the env's hints beyond the paper's prompt (HalfCheetah: its pitch hinge is unlimited).
+    :param allow_unconfined: trial-run the answer even where the worker lacks a required layer (it warns).
     :raises ScoreRejected: when the answer fails a check (the reasons are listed).
     """
     prompt = build_prompt(describe_env(env_id, state_description, task, hints=hints), intention, alpha)
@@ -120,6 +124,7 @@ def generate_state_score(
     return accept_score_answer(
         answer, env_id, intention, out, alpha=alpha, prompt=prompt, provider=provider,
         model=model or "(provider default)", n_states=n_states, timeout=timeout, seed=seed,
+        allow_unconfined=allow_unconfined,
     )
 
 
@@ -135,6 +140,7 @@ def accept_score_answer(
     n_states: int = 300,
     timeout: float = 10.0,
     seed: int = 0,
+    allow_unconfined: bool = False,
 ) -> GeneratedScore:
     """Check an LLM's answer (from any source, e.g. pasted from a chat, as the paper did) and save it.
 
@@ -152,8 +158,8 @@ def accept_score_answer(
     prompt = prompt or build_prompt(describe_env(env_id), intention, alpha)
     source = extract_code(answer)
     states = random_rollout_states(env_id, n_states, seed)
-    function_name, outputs = validate_source(source, states, timeout=timeout)
-    values = ", ".join(f"{v:g}" for v in np.unique(outputs)[:6])
+    function_name, outputs = validate_source(source, states, timeout=timeout, allow_unconfined=allow_unconfined)
+    values = shown_outputs(outputs)
     metadata = {
         "env": env_id,
         "intention": intention,
@@ -173,9 +179,20 @@ def accept_score_answer(
     return GeneratedScore(path, text, function_name, prompt, outputs)
 
 
+def shown_outputs(outputs: np.ndarray, count: int = 6) -> str:
+    """Up to ``count`` distinct outputs, rounded to 2 decimals: a raw float could carry what the function read."""
+    return ", ".join(f"{v:.2f}" for v in np.unique(np.round(outputs, 2))[:count])
+
+
+def read_score_file(path: str | Path) -> str:
+    """The text of a score file, reading no more than the static check accepts (plus one character)."""
+    with open(path, encoding="utf-8", errors="replace") as file:
+        return file.read(MAX_SOURCE_CHARS + 1)
+
+
 def load_score_file(
     path: str | Path, alpha: float | None = None, name: str | None = None, timeout: float = 10.0,
-    memory_mb: int = 2048,
+    memory_mb: int = 2048, allow_unconfined: bool = False,
 ) -> SandboxedScore:
     """Load a saved (and reviewed) score file as a :class:`SandboxedScore`, after checking it again.
 
@@ -190,10 +207,12 @@ def load_score_file(
     :param timeout: wall-clock limit of one batch in training, seconds: a slower call stops training
         with a :class:`sb3_fog.scores.ScoreError`.
     :param memory_mb: the worker's address-space limit.
+    :param allow_unconfined: run the function even where its worker lacks a required layer (a
+        ``RuntimeWarning`` names them); by default the first call raises a ``ScoreError`` then.
     :raises ScoreRejected: when the file fails the static checks.
     """
     path = Path(path)
-    source = path.read_text()
+    source = read_score_file(path)
     report = check_source(source)
     if not report.ok:
         raise ScoreRejected(report.reasons, source)
@@ -201,5 +220,5 @@ def load_score_file(
     file_alpha = float(report.constants.get("ALPHA", 0.0))
     return SandboxedScore(
         source, report.function_name, alpha=file_alpha if alpha is None else alpha, name=name or path.stem,
-        timeout=timeout, memory_mb=memory_mb, path=str(path),
+        timeout=timeout, memory_mb=memory_mb, path=str(path), allow_unconfined=allow_unconfined,
     )

@@ -2,9 +2,10 @@
 
 The trial run (:func:`sb3_fog.llm.trial_run`) and training (:class:`sb3_fog.llm.SandboxedScore`)
 both go through :class:`ScoreWorker`; this process never runs the function's source. The worker
-(:mod:`sb3_fog.llm.runner`) confines itself (:mod:`sb3_fog.llm.confine`) before it runs the source
-and then answers batches of states over a pipe, each within a time limit; on a timeout its whole
-process group is killed. Its replies are read as untrusted numbers: every failure becomes a
+(:mod:`sb3_fog.llm.runner`) confines itself (:mod:`sb3_fog.llm.confine`) and reports its layers;
+only when it has every required one (or the caller allowed less) does this side let it run the
+source. It then answers batches of states over a pipe, each within a time limit; on a timeout its
+whole process group is killed. Its replies are read as untrusted numbers: every failure becomes a
 fixed-form :class:`WorkerFailure` built from this side's own words, never from text the worker sent.
 """
 
@@ -44,6 +45,10 @@ class WorkerFailure(Exception):
         self.index = index
 
 
+class SandboxUnavailable(WorkerFailure):
+    """The worker could not get every required layer here, and the caller did not allow running without."""
+
+
 @dataclass(frozen=True)
 class Sandbox:
     """The confinement a worker reported before any untrusted code ran (see :mod:`sb3_fog.llm.confine`)."""
@@ -62,6 +67,16 @@ class Sandbox:
     @property
     def missing(self) -> list[str]:
         return [name for bit, name in confine.LAYER_NAMES.items() if not self.layers & bit]
+
+    @property
+    def missing_required(self) -> list[str]:
+        """The required layers it lacks (:data:`sb3_fog.llm.confine.REQUIRED`, and chroot or Landlock)."""
+        return confine.missing(self.layers)
+
+    @property
+    def complete(self) -> bool:
+        """Whether it has every required layer: the only confinement LLM-written code runs in by default."""
+        return not self.missing_required
 
 
 def first_out_of_range(values: np.ndarray) -> tuple[int, str] | None:
@@ -91,12 +106,33 @@ def _worker_env() -> dict[str, str]:
     return env
 
 
+def _exited(pid: int, timeout: float) -> bool:
+    """Whether the child ``pid`` exits within ``timeout`` s, leaving it unreaped (its pid stays taken)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None:
+                return True
+        except ChildProcessError:
+            return True
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.002)
+
+
 def _stop(process: subprocess.Popen[bytes], folder: str, owner: int) -> None:
-    """Kill the worker's process group and remove its folder (also at garbage collection and exit)."""
+    """Stop the worker and remove its folder (also at garbage collection and exit).
+
+    ``SIGTERM`` asks the worker's first process to kill and reap the confined one (which is not this
+    process's child); then the whole process group gets ``SIGKILL``, before the first process is
+    reaped, so that its pid (the group's id) cannot have been reused by then.
+    """
     if os.getpid() != owner:  # a forked child inherited the handle: the worker is its parent's
         return
-    if process.returncode is None:  # not reaped yet: its pid (and group id) cannot have been reused
+    if process.returncode is None:
         try:
+            process.send_signal(signal.SIGTERM)
+            _exited(process.pid, 2.0)
             os.killpg(process.pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             pass
@@ -125,22 +161,35 @@ class ScoreWorker:
     :param source: the function's source (it runs only in the worker).
     :param function_name: the function to call.
     :param memory_mb: the worker's address-space limit.
-    :param call_timeout: wall-clock limit of one call (one batch), seconds; also its CPU-time limit.
+    :param call_timeout: wall-clock limit of one call (one batch), seconds: the worker is killed then.
     :param start_timeout: wall-clock limit for the interpreter and numpy to start.
-    :param skip_layers: optional layers to leave out, as on a kernel without them (for tests):
-        ``"namespaces"`` (network namespace and chroot), ``"landlock"``.
+    :param allow_unconfined: run the code even where a required layer is missing (a
+        ``RuntimeWarning`` names them); by default such a worker is stopped before the code runs
+        and :class:`SandboxUnavailable` is raised.
+    :param cpu_seconds: the worker's CPU-time limit over its whole life (``RLIMIT_CPU``, soft and
+        hard); the worker is replaced by a fresh one before its calls could reach it. Default: the
+        larger of 600 s and 4 calls' time limits.
+    :param skip_layers: layers to leave out, as on a kernel without them (for tests): any of
+        ``network``, ``ipc``, ``pid``, ``keyring``, ``chroot``, ``landlock``, ``seccomp``, and
+        ``namespaces`` for the first three and ``chroot``. Needs ``allow_unconfined``.
     """
 
     def __init__(self, source: str, function_name: str, memory_mb: int = 2048, call_timeout: float = 10.0,
-                 start_timeout: float = 60.0, skip_layers: tuple[str, ...] = ()) -> None:  # fmt: skip
+                 start_timeout: float = 60.0, allow_unconfined: bool = False, cpu_seconds: int | None = None,
+                 skip_layers: tuple[str, ...] = ()) -> None:  # fmt: skip
         if call_timeout <= 0 or start_timeout <= 0:
             raise ValueError("timeouts must be > 0 seconds")
-        if not set(skip_layers) <= {"namespaces", "landlock"}:
-            raise ValueError(f"skip_layers may name 'namespaces' and 'landlock', got {skip_layers}")
-        self.skip_layers = tuple(skip_layers)
+        if not set(skip_layers) <= confine.SKIPPABLE:
+            raise ValueError(f"skip_layers may name {sorted(confine.SKIPPABLE)}, got {skip_layers}")
+        self.cpu_seconds = max(600, 4 * math.ceil(call_timeout)) if cpu_seconds is None else int(cpu_seconds)
+        if self.cpu_seconds < 2 * math.ceil(call_timeout):
+            raise ValueError(f"cpu_seconds must cover at least two calls ({2 * math.ceil(call_timeout)} s), got {cpu_seconds}")
+        self.skip_layers, self.allow_unconfined = tuple(skip_layers), bool(allow_unconfined)
         self.source, self.function_name = source, function_name
+        self._lines = source.count("\n") + 1
         self.memory_mb, self.call_timeout, self.start_timeout = memory_mb, call_timeout, start_timeout
         self.sandbox: Sandbox | None = None
+        self._busy = 0.0  # wall time of the calls this worker served: a bound on the CPU time it used
         self._names = exception_names()
         self._process: subprocess.Popen[bytes] | None = None
         self._owner = os.getpid()
@@ -175,7 +224,7 @@ class ScoreWorker:
         self._finalizer = weakref.finalize(self, _stop, process, folder, self._owner)
         config = {
             "source": self.source, "function": self.function_name, "folder": folder,
-            "memory_bytes": self.memory_mb * 2**20, "cpu_seconds": math.ceil(self.call_timeout),
+            "memory_bytes": self.memory_mb * 2**20, "cpu_seconds": self.cpu_seconds,
             "builtins": sorted(BUILTINS), "modules": sorted(MODULES), "exceptions": self._names,
             "skip": list(self.skip_layers),
             "warm_up_modules": {name: sorted(members) for name, members in MODULES.items() if name != "math"},
@@ -191,10 +240,21 @@ class ScoreWorker:
         # it is inside the folder now (its root or working folder): remove it, so that nothing is left
         # behind even by a process that exits without finalizers (a SubprocVecEnv worker's os._exit)
         os.rmdir(folder)
-        self._warn_missing(self.sandbox)
+        if not self.sandbox.complete:  # decided before a line of the source has run
+            if not self.allow_unconfined:
+                self.close()
+                raise SandboxUnavailable(
+                    f"cannot be confined here: its worker lacks {', '.join(self.sandbox.missing_required)}. LLM-written "
+                    "code runs only with every layer (docs/scores.md); pass allow_unconfined=True (--unconfined) "
+                    "to run it with the static check and the layers this system has"
+                )
+            self._warn_missing(self.sandbox)
+        started = time.monotonic()
+        self._send(runner.GO.pack(runner.MAGIC), deadline, "start")
         status, code, _, line, _ = runner.REPLY.unpack(self._receive(runner.REPLY.size, self._deadline(), "load"))
+        self._busy = time.monotonic() - started
         if status == runner.LOAD_FAILED:
-            self._fail(f"raised {self._name(code)} (line {line}) while its file loaded")
+            self._fail(f"raised {self._name(code)}{self._line(line)} while its file loaded")
         if status == runner.NO_FUNCTION:
             self._fail(f"defines no function {self.function_name}()")
         if status != runner.OK:
@@ -226,15 +286,21 @@ class ScoreWorker:
         states = np.asarray(states)
         if states.ndim < 1 or states.ndim - 1 > runner.MAX_STATE_DIMS:
             raise ValueError(f"states must have shape (B, *state_shape), got {states.shape}")
-        if not self.alive:
+        limit = self.call_timeout if timeout is None else timeout
+        if not self.alive or self._busy + limit > 0.9 * self.cpu_seconds:  # a fresh worker before the CPU limit
             self.start()
         dtype_code = 1 if states.dtype == np.float32 else 0
         data = np.ascontiguousarray(states, dtype=runner.DTYPES[dtype_code])
         count, shape = len(data), data.shape[1:]
         request = runner.REQUEST.pack(count, dtype_code, len(shape)) + struct.pack(f"<{len(shape)}q", *shape)
         deadline = self._deadline(timeout)
-        self._send(request + data.tobytes(), deadline, "call", count)
-        status, code, index, line, answered = runner.REPLY.unpack(self._receive(runner.REPLY.size, deadline, "call", count))
+        started = time.monotonic()
+        try:
+            self._send(request + data.tobytes(), deadline, "call", count)
+            reply = self._receive(runner.REPLY.size, deadline, "call", count)
+        finally:
+            self._busy += time.monotonic() - started
+        status, code, index, line, answered = runner.REPLY.unpack(reply)
         if status == runner.OK and answered == count:
             body = self._receive(9 * count, deadline, "call", count)
             flags = body[8 * count :]
@@ -242,7 +308,7 @@ class ScoreWorker:
                 return np.frombuffer(body[: 8 * count], dtype="<f8").copy(), np.frombuffer(flags, dtype=np.bool_).copy()
         elif status in (runner.RAISED, runner.NOT_A_NUMBER) and 0 <= index < count:
             if status == runner.RAISED:
-                raise WorkerFailure(f"raised {self._name(code)} (line {line})", int(index))
+                raise WorkerFailure(f"raised {self._name(code)}{self._line(line)}", int(index))
             raise WorkerFailure("returned something that is not a number", int(index))
         self._fail("its worker broke the protocol")
         raise AssertionError  # unreachable: _fail raises
@@ -254,6 +320,10 @@ class ScoreWorker:
 
     def _name(self, code: int) -> str:
         return self._names[code] if 0 <= code < len(self._names) else "an exception"
+
+    def _line(self, line: int) -> str:
+        """`` (line N)`` for a line of the source; nothing for any other number the worker sent."""
+        return f" (line {line})" if 1 <= line <= self._lines else ""
 
     def _fail(self, reason: str, index: int | None = None) -> None:
         self.close()
@@ -273,7 +343,6 @@ class ScoreWorker:
             code = None
         if code is not None and code < 0:
             cause = f"signal {signal.Signals(-code).name}" if -code in signal.valid_signals() else f"signal {-code}"
-            cause += " (the CPU-time limit)" if -code == signal.SIGXCPU else ""
         else:
             cause = f"exit code {code}"
         what = "while starting" if stage == "start" else f"on a batch of {count} states" if stage == "call" else "while its file loaded"
@@ -311,9 +380,8 @@ class ScoreWorker:
 
     @staticmethod
     def _warn_missing(sandbox: Sandbox) -> None:
-        main = confine.NETWORK_NAMESPACE | confine.CHROOT | confine.LANDLOCK_FILES
-        missing = frozenset(name for bit, name in confine.LAYER_NAMES.items() if bit & main and not sandbox.has(bit))
-        if missing and missing not in _WARNED:
+        missing = frozenset(sandbox.missing_required)
+        if missing not in _WARNED:
             _WARNED.add(missing)
-            warnings.warn(f"the LLM score worker runs without: {', '.join(sorted(missing))} (not available here); "
+            warnings.warn(f"the LLM score worker runs unconfined (allow_unconfined=True) without: {', '.join(sorted(missing))}; "
                           "see docs/scores.md for what the other layers still guarantee", RuntimeWarning, stacklevel=3)
