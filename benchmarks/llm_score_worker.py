@@ -7,14 +7,17 @@ An LLM-written score runs in a confined worker process (``sb3_fog.llm.SandboxedS
    scores each env's state as it is reached) and 8 (``VecStateScoring`` over 8 envs), beside the
    same function called in this process (``StateScore``); HalfCheetah-shaped 18-D states and the
    paper's function ``abs(state[2]) <= 1.57``;
-2. a FoG epoch on state HalfCheetah (8 trajectories x 200 steps = 1,600 env steps + 50 gradient
-   steps, 2 x 256 networks, one torch thread), with no score, the in-process score and the worker
-   score, timed in turn after a warm-up; one env step's share of it is the epoch / 1,600.
+2. a FoG epoch on state HalfCheetah as the cpu profile of ``configs/halfcheetah_noflip.yaml`` runs
+   it: 8 envs x 200 steps = 1,600 env steps, then 50 gradient steps, 2 x 256 networks, one torch
+   thread, the score on every 2nd state (``score_every: 2``); with the score inside each env
+   (``FoGWrapper``, a batch of 1 per scored state) and over the 8 envs at once (``VecStateScoring``,
+   ``env.vec_scoring: true``). No score, the in-process score and the worker score are timed in
+   turn (interleaved, after a warm-up), each configuration on its own models.
 
-The worker's share of a step is its per-call time over a FoG step (target: under 5%). Writes
+Target: an epoch with the worker at most 5% longer than with the same function in process. Writes
 ``benchmarks/results/llm_score_worker.json``.
 
-    python benchmarks/llm_score_worker.py --calls 3000 --rounds 5 --repeats 3
+    python benchmarks/llm_score_worker.py --calls 3000 --rounds 5 --repeats 5
 """
 
 from __future__ import annotations
@@ -22,36 +25,31 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import subprocess
 import time
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch as th
+from machine import cpu_model
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from sb3_fog import FoG, FoGWrapper
 from sb3_fog.envs import HALFCHEETAH_ID
 from sb3_fog.llm import SandboxedScore
 from sb3_fog.scores import Score, StateScore
+from sb3_fog.wrappers import VecStateScoring
 
 RESULTS = Path(__file__).parent / "results" / "llm_score_worker.json"
 SOURCE = "def score(state):\n    return abs(state[2]) <= 1.57\n"
-EPOCH_STEPS, GRADIENT_STEPS = 8 * 200, 50
+N_ENVS, EPISODE, GRADIENT_STEPS, SCORE_EVERY = 8, 200, 50, 2
+EPOCH_STEPS = N_ENVS * EPISODE
 
 
 def front_tip_upright(state: np.ndarray) -> bool:
     """The same function as ``SOURCE``, for the in-process score."""
     return abs(state[2]) <= 1.57
-
-
-def cpu_model() -> str:
-    try:
-        lines = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout.splitlines()
-    except (OSError, subprocess.CalledProcessError):
-        return platform.processor() or platform.machine()
-    return next((line.strip() for line in lines if line.strip().startswith("Model name")), "unknown")
 
 
 def call_microseconds(score: Score, states: np.ndarray, calls: int, gap_s: float) -> float:
@@ -81,14 +79,23 @@ def per_call(scores: dict[str, Score], batch: int, calls: int, rounds: int, gap_
     return {name: float(np.median(values)) for name, values in rows.items()}
 
 
-def fog_model(score: Score | None) -> FoG:
-    env = FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=score)
-    return FoG("MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, phi_net_arch=(256, 256), learning_starts=EPOCH_STEPS,
+def fog_model(score: Score | None, vec_scoring: bool) -> FoG:
+    """FoG as the cpu profile trains it (``train_freq=(200, "step")`` over 8 envs), the score per env or batched."""
+
+    def make() -> gym.Env:
+        inner = None if vec_scoring else score
+        return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=inner, score_every=SCORE_EVERY, intrinsic_reward=False)
+
+    venv: VecEnv = make_vec_env(make, n_envs=N_ENVS, seed=0, vec_env_cls=DummyVecEnv)
+    if vec_scoring and score is not None:
+        venv = VecStateScoring(venv, score, score_every=SCORE_EVERY)
+    return FoG("MlpPolicy", venv, policy_kwargs={"net_arch": [256, 256]}, phi_net_arch=(256, 256),
+               learning_starts=EPOCH_STEPS, train_freq=(EPISODE, "step"), gradient_steps=GRADIENT_STEPS,
                buffer_size=50_000, device="cpu", seed=0)  # fmt: skip
 
 
-def fog_epochs(scores: dict[str, Score | None], repeats: int) -> dict[str, dict[str, float]]:
-    models = {name: fog_model(score) for name, score in scores.items()}
+def fog_epochs(scores: dict[str, Score | None], repeats: int, vec_scoring: bool) -> dict[str, dict[str, float]]:
+    models = {name: fog_model(score, vec_scoring) for name, score in scores.items()}
     for model in models.values():  # the random-action epoch, then the first training epoch
         model.learn(2 * EPOCH_STEPS)
     seconds: dict[str, list[float]] = {name: [] for name in models}
@@ -116,22 +123,17 @@ def main() -> None:
     load_before = os.getloadavg()
     scores: dict[str, Score] = {"worker": worker, "in_process": in_process}
     calls = {str(batch): per_call(scores, batch, args.calls, args.rounds, 0.0) for batch in (1, 8)}
-    # 1 ms of other work before each call: about a FoG step's time between two scores
+    # 1 ms of other work before each call: about a FoG env step's time between two scores
     cold = {str(batch): per_call(scores, batch, args.calls // 4, args.rounds, 1e-3) for batch in (1, 8)}
     print(json.dumps({"per_call_us": calls, "per_call_us_after_1ms_of_work": cold}), flush=True)
-    fog = fog_epochs({"no_score": None, "in_process": in_process, "worker": worker}, args.repeats)
+    trio = {"no_score": None, "in_process": in_process, "worker": worker}
+    fog = {mode: fog_epochs(trio, args.repeats, mode == "vec_scoring") for mode in ("per_env", "vec_scoring")}
     print(json.dumps({"fog": fog}), flush=True)
-    step_us = fog["no_score"]["step_us"]
-    shares = {
-        # FoGWrapper, score_every=1: one call of batch 1 per env step
-        "batch_1_per_step_back_to_back": calls["1"]["worker"] / step_us,
-        "batch_1_per_step_after_1ms_of_work": cold["1"]["worker"] / step_us,
-        "batch_1_per_step_after_1ms_of_work_score_every_2": cold["1"]["worker"] / (2 * step_us),
-        # VecStateScoring over 8 envs: one call of batch 8 per 8 env steps
-        "batch_8_per_8_steps_after_1ms_of_work": cold["8"]["worker"] / (8 * step_us),
-        # the whole FoG epoch (score_every=1), the worker against the same function in process
-        "end_to_end_epoch_worker_over_in_process": fog["worker"]["epoch_s"] / fog["in_process"]["epoch_s"] - 1.0,
-    }
+    # the whole FoG epoch, the worker against the same function in process (the target), per mode
+    shares = {f"epoch_{mode}_worker_over_in_process": times["worker"]["epoch_s"] / times["in_process"]["epoch_s"] - 1.0
+              for mode, times in fog.items()}  # fmt: skip
+    shares.update({f"epoch_{mode}_in_process_over_no_score": times["in_process"]["epoch_s"] / times["no_score"]["epoch_s"] - 1.0
+                   for mode, times in fog.items()})  # fmt: skip
     report = {
         "command": f"python benchmarks/llm_score_worker.py --calls {args.calls} --rounds {args.rounds} --repeats {args.repeats}",
         "cpu": cpu_model(),
@@ -145,15 +147,16 @@ def main() -> None:
         "sandbox_layers": sandbox.applied,
         "per_call_us_back_to_back": calls,
         "per_call_us_after_1ms_of_work": cold,
-        "fog_epoch": {"env_steps": EPOCH_STEPS, "gradient_steps": GRADIENT_STEPS, "networks": "2 x 256", **fog},
-        "worker_share_of_a_fog_step": shares,
-        "target_share": 0.05,
-        "meets_target": {key: value < 0.05 for key, value in shares.items()},
+        "fog_epoch": {"env_steps": EPOCH_STEPS, "n_envs": N_ENVS, "score_every": SCORE_EVERY,
+                      "gradient_steps": GRADIENT_STEPS, "networks": "2 x 256", **fog},  # fmt: skip
+        "epoch_overheads": shares,
+        "target": "an epoch with the worker at most 5% longer than with the same function in process",
+        "meets_target": {key: value <= 0.05 for key, value in shares.items() if key.endswith("worker_over_in_process")},
     }
     worker.close()
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps(report, indent=2) + "\n")
-    print(json.dumps({"worker_share_of_a_fog_step": shares, "cpu": report["cpu"]}, indent=2))
+    print(json.dumps({"epoch_overheads": shares, "cpu": report["cpu"]}, indent=2))
 
 
 if __name__ == "__main__":

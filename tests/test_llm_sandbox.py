@@ -26,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from conftest import tiny_fog
+from test_llm_sandbox_layers import FORGING, forging_source
 
 from sb3_fog import FoGWrapper
 from sb3_fog.llm import (
@@ -122,6 +123,8 @@ def hostile_sources(marker: str) -> dict[str, str]:
         "shadowed alias": "import numpy as np\ndef score(np):\n    return np.lib\n",
         "no score": "def helper(state):\n    return 1.0\nSB3_FOG_SCORE_FUNCTION = 'score'\n",
         "computed ALPHA": "import math\nALPHA = math.pi / 4\ndef score(state):\n    return 1.0\n",
+        # arrays over given memory (object and integer arrays sharing a buffer forge pointers)
+        **{f"forging: {case}": forging_source(case) for case in FORGING},
     }
 
 
@@ -660,3 +663,28 @@ def test_the_registry_checks_the_timeout(tmp_path):
     with pytest.raises(ConfigError, match="timeout"):
         load_config(tiny, overrides=[f"score={{name: llm_file, kwargs: {{path: {score_file}, timeout: 0}}}}"])
 
+
+
+def test_the_cli_batches_an_llm_score_over_its_envs(tmp_path):
+    # one worker round trip per call: with several envs the CLI scores their states in one batch
+    from sb3_fog.experiments import load_config
+    from sb3_fog.experiments.builders import build_train_env
+    from sb3_fog.experiments.registry import build_score
+    from sb3_fog.wrappers import VecStateScoring
+
+    score_file = tmp_path / "north.py"
+    score_file.write_text("def score(state):\n    return state[1] > 0\n")
+    tiny = Path(__file__).resolve().parents[1] / "configs" / "tiny_point.yaml"
+    score = {"name": "llm_file", "kwargs": {"path": str(score_file)}}
+    for n_envs, batched in ((2, True), (1, False)):
+        config = load_config(tiny, overrides={"score": score, "env.n_envs": n_envs, "algo_kwargs.train_freq": [50, "step"]})
+        built = build_score(config.score, seed=0)
+        venv = build_train_env(config, built, seed=0)
+        try:
+            assert isinstance(venv, VecStateScoring) is batched
+            venv.reset()
+            _, _, _, infos = venv.step(np.zeros((n_envs, 2), dtype=np.float32))
+            assert all(info["score"] in (0.0, 1.0) for info in infos)
+        finally:
+            venv.close()
+            built.close()

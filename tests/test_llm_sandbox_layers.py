@@ -93,21 +93,11 @@ FORGING = {
 
 
 def forging_source(case: str) -> str:
+    """The forging case as a file; test_llm_sandbox.py's escape test checks that each is rejected everywhere."""
     if case == "dtype from a text default":
         return "import numpy as np\n\ndef helper(x, kind='O'):\n    return np.zeros(1, kind)\n\ndef score(state):\n    return float(helper(state)[0] == 0)\n"
     constant = "KIND = 'O'\n" if "constant" in case else ""
     return f"import numpy as np\n{constant}SB3_FOG_SCORE_FUNCTION = 'score'\n\ndef score(state):\n    {FORGING[case]}\n"
-
-
-@pytest.mark.parametrize("case", sorted(FORGING))
-def test_the_static_check_leaves_no_way_to_build_arrays_over_given_memory(case, tmp_path):
-    source = forging_source(case)
-    report = check_source(source)
-    assert not report.ok, case
-    path = tmp_path / "forging.py"
-    path.write_text(source)
-    with pytest.raises(ScoreRejected):
-        load_score_file(path)
 
 
 def test_numbers_flags_and_numeric_dtypes_still_pass():

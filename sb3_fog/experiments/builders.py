@@ -64,15 +64,20 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
     """The training VecEnv: ``n_envs`` FoGWrappers (FR-SAC: ScoreRewards), each in a Monitor.
 
     With ``env.vec_scoring`` the score runs once per step on the states of all envs
-    (:class:`sb3_fog.wrappers.VecStateScoring`) instead of inside each env.
+    (:class:`sb3_fog.wrappers.VecStateScoring`) instead of inside each env; so does a score that
+    :attr:`~sb3_fog.scores.Score.prefers_batches` (an LLM-written one: a worker round trip per call)
+    for a skill method with several envs.
 
     :param config: a validated config.
     :param score: the built score (shared, so that a CLIP model is loaded once).
     :param seed: seed of the envs (env ``i`` resets with ``seed + i``).
     """
     env = config.env
+    batched = env.vec_scoring or (
+        score is not None and score.prefers_batches and config.method in SKILL_METHODS and env.n_envs > 1
+    )
     if config.method in SKILL_METHODS:
-        factory = _skill_env_factory(config, None if env.vec_scoring else score)
+        factory = _skill_env_factory(config, None if batched else score)
     else:
         assert score is not None  # validated: FR-SAC needs a score
 
@@ -81,7 +86,7 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
 
     vec_env_cls = SubprocVecEnv if env.vec_env == "subproc" else DummyVecEnv
     venv = make_vec_env(factory, n_envs=env.n_envs, seed=seed, vec_env_cls=vec_env_cls)
-    if env.vec_scoring and score is not None:
+    if batched and score is not None:
         venv = VecStateScoring(venv, score, score_every=env.score_every, score_key=env.score_key)
     return venv
 

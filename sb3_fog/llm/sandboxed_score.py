@@ -41,6 +41,8 @@ class SandboxedScore(Score):
         before the function has run.
     """
 
+    prefers_batches = True  # one pipe round trip per call: batch the envs' states (VecStateScoring)
+
     def __init__(self, source: str, function_name: str = "score", alpha: float = 0.0, name: str = "score",
                  timeout: float = 10.0, memory_mb: int = 2048, path: str | None = None,
                  allow_unconfined: bool = False) -> None:  # fmt: skip

@@ -25,6 +25,9 @@ class Score(ABC):
     """
 
     name: str = "score"
+    #: A call costs far more than a state (e.g. a round trip to a worker process): the experiment
+    #: CLI then scores the states of all its envs in one batch (``VecStateScoring``) by itself.
+    prefers_batches: bool = False
 
     @abstractmethod
     def score_batch(self, states: np.ndarray) -> np.ndarray:
