@@ -21,6 +21,7 @@ from sb3_fog.experiments.cli import main
 from sb3_fog.experiments.config import plain
 from sb3_fog.experiments.locking import LOCK_FILE, RunLockedError, is_locked, run_lock
 from sb3_fog.experiments.resume import CheckpointWarning
+from sb3_fog.experiments.runner import run_state
 from sb3_fog.experiments.sweep import run_one, run_status
 
 TINY = Path(__file__).resolve().parents[1] / "configs" / "tiny_point.yaml"  # 3 epochs of 400 steps
@@ -53,6 +54,13 @@ def cut(path: Path, keep: float = 0.5) -> None:
     path.write_bytes(data[: int(len(data) * keep)])
 
 
+def garble(path: Path) -> None:
+    """Damage inside a file that only loading it finds: its ends stay as they were."""
+    data = bytearray(path.read_bytes())
+    data[2 : len(data) // 2] = b"\x00" * (len(data) // 2 - 2)
+    path.write_bytes(bytes(data))
+
+
 def resume(run: Path) -> dict:
     return train(load_config(TINY, overrides=OVERRIDES), run, resume=True).report
 
@@ -80,9 +88,7 @@ def test_a_damaged_newest_checkpoint_falls_back_to_the_older_one_and_says_so(kil
     elif damage == "missing model":
         model.unlink()
     else:  # damage inside the file: only loading it finds it
-        data = bytearray(buffer.read_bytes())
-        data[2 : len(data) // 2] = b"\x00" * (len(data) // 2 - 2)
-        buffer.write_bytes(bytes(data))
+        garble(buffer)
     with pytest.warns(CheckpointWarning, match="model_800_steps|model_replay_buffer_800_steps"):
         report = resume(run)
     assert report["run"]["resumed_from"] == 400 and report["total_timesteps"] == 1200
@@ -103,6 +109,89 @@ def test_no_intact_checkpoint_stops_with_an_error_naming_the_files_and_deletes_n
         main(["train", str(TINY), "--out", str(run), "--resume", *[f"--set={item}" for item in OVERRIDES]])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "no intact checkpoint" in err and "Traceback" not in err
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """A run finished after one epoch (400 steps), with its final checkpoint at 400."""
+    run = tmp_path_factory.mktemp("finished") / "run"
+    train(load_config(TINY, overrides=["epochs=1", "eval.every=0"]), run)
+    return run
+
+
+@pytest.mark.parametrize("damage", ["garbled buffer", "cut buffer"])
+def test_a_failed_resume_of_a_finished_run_leaves_its_folder_byte_for_byte(finished_run, tmp_path, damage):
+    # A larger budget trains on from the final checkpoint; a checkpoint that does not load must leave the
+    # results and the config as they were, and the folder still counted as finished.
+    run = copy_of(finished_run, tmp_path)
+    buffer = run / "checkpoints" / "model_replay_buffer_400_steps.pkl"
+    if damage == "garbled buffer":
+        garble(buffer)
+    else:
+        cut(buffer)
+    before = {path.relative_to(run): path.read_bytes() for path in run.rglob("*") if path.is_file() and path.name != LOCK_FILE}
+    with pytest.raises(CheckpointError, match="model_replay_buffer_400_steps.pkl"):
+        train(load_config(TINY, overrides=["epochs=3", "eval.every=0"]), run, resume=True)
+    after = {path.relative_to(run): path.read_bytes() for path in run.rglob("*") if path.is_file() and path.name != LOCK_FILE}
+    assert after.keys() == before.keys()
+    assert after[Path("metrics.json")] == before[Path("metrics.json")]
+    assert after[Path("config.yaml")] == before[Path("config.yaml")]
+    assert after == before and run_state(run) == "finished"
+
+
+@pytest.mark.parametrize(
+    ("record", "problem"),
+    [
+        ('{"wall_clock_s": "abc"}', "checkpoint_800_steps.json records wall_clock_s 'abc', not a number of seconds"),
+        ('{"wall_clock_s": -1.0}', "checkpoint_800_steps.json records wall_clock_s -1.0"),
+        ('{"wall_clock_s": NaN}', "checkpoint_800_steps.json records wall_clock_s nan"),
+        ('{"wall_clock_s": true}', "checkpoint_800_steps.json records wall_clock_s True"),
+        ("[1, 2", "checkpoint_800_steps.json is empty or not a JSON object"),
+    ],
+    ids=["string", "negative", "nan", "bool", "not json"],
+)
+def test_a_manifest_with_a_bad_value_is_damage_like_any_other(tmp_path, record, problem):
+    folder = tmp_path / "checkpoints"
+    folder.mkdir()
+    for steps in (400, 800):
+        fake_pair(folder, steps)
+        (folder / f"checkpoint_{steps}_steps.json").write_text(json.dumps({"timesteps": steps, "wall_clock_s": 12.5}))
+    (folder / "checkpoint_800_steps.json").write_text(record)
+    intact, problems = checkpoint_candidates(folder)
+    assert [(checkpoint.timesteps, checkpoint.wall_clock_s) for checkpoint in intact] == [(400, 12.5)]
+    assert len(problems) == 1 and problems[0].startswith(problem)
+    # A pair saved before manifests existed takes its time from latest.json: a bad one there is damage too.
+    (folder / "checkpoint_400_steps.json").unlink()
+    (folder / "latest.json").write_text(json.dumps({"timesteps": 400, "wall_clock_s": "abc"}))
+    intact, problems = checkpoint_candidates(folder)
+    assert intact == [] and "latest.json records wall_clock_s 'abc'" in problems[-1]
+
+
+def test_a_bad_wall_clock_in_the_newest_manifest_falls_back_and_all_bad_stops_without_a_traceback(
+    killed_run, tmp_path, capsys
+):
+    run = copy_of(killed_run, tmp_path)
+    folder = run / "checkpoints"
+    for steps in (800, 400):
+        record = json.loads((folder / f"checkpoint_{steps}_steps.json").read_text())
+        (folder / f"checkpoint_{steps}_steps.json").write_text(json.dumps({**record, "wall_clock_s": "abc"}))
+        if steps == 800:
+            with pytest.warns(CheckpointWarning, match="checkpoint_800_steps.json records wall_clock_s 'abc'"):
+                report = resume(copy_of(run, tmp_path / "first"))
+            assert report["run"]["resumed_from"] == 400 and report["total_timesteps"] == 1200
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", str(TINY), "--out", str(run), "--resume", *[f"--set={item}" for item in OVERRIDES]])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "no intact checkpoint" in err and "wall_clock_s 'abc'" in err
+    assert "Traceback" not in err and not (run / "metrics.json").exists()
+
+
+def test_a_finished_run_whose_step_count_is_no_number_is_reported_as_damaged(finished_run, tmp_path):
+    run = copy_of(finished_run, tmp_path)
+    report = json.loads((run / "metrics.json").read_text())
+    (run / "metrics.json").write_text(json.dumps({**report, "total_timesteps": "abc"}))
+    with pytest.raises(RunExistsError, match="metrics.json is damaged .*total_timesteps is 'abc'"):
+        train(load_config(TINY, overrides=["epochs=3", "eval.every=0"]), run, resume=True)
 
 
 def fake_pair(folder: Path, steps: int, intact: bool = True) -> None:
@@ -195,7 +284,8 @@ def test_sweep_workers_die_with_their_driver(tmp_path, how):
     run = tmp_path / "out" / "default-fog-seed0"
     driver = subprocess.Popen(
         [sys.executable, "-m", "sb3_fog", "sweep", str(sweep), "--out", str(tmp_path / "out"), "--workers", "1"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
         # As from a terminal: a suite run in the background (nohup, "&") passes SIGINT on as ignored,
         # and Python then leaves it ignored, so Ctrl-C would never reach the driver.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),

@@ -8,15 +8,14 @@ word and fails on later (``batch_size: -32`` fails at the first gradient step, a
 
 from __future__ import annotations
 
-import inspect
 import re
-from collections.abc import Callable
 from typing import Any
 
 from sb3_fog.experiments.config import ConfigError, ExperimentConfig, check_value, unknown_key_error
 from sb3_fog.experiments.registry import (
     METHODS,
     RESERVED_ALGO_KWARGS,
+    constructor_default,
     constructor_parameters,
     policy_names,
     torch_module_class,
@@ -61,7 +60,7 @@ def check_algorithm(config: ExperimentConfig) -> None:
         check_value(key, value, parameters[name].annotation)
         _check_range(key, name, value)
     _check_policy_kwargs(config.algo_kwargs.get("policy_kwargs") or {}, cls.policy_aliases[config.policy])
-    train_freq = config.algo_kwargs.get("train_freq", _default(cls, "train_freq"))
+    train_freq = config.algo_kwargs.get("train_freq", constructor_default(cls, "train_freq"))
     _check_train_freq(train_freq, config.env.n_envs)
 
 
@@ -138,11 +137,3 @@ def _check_train_freq(train_freq: Any, n_envs: int) -> None:
             f"is counted in episodes, which SB3 refuses with {n_envs} envs: use [episode_length, step] "
             "(each env collects one trajectory per epoch)",
         )
-
-
-def _default(cls: type, name: str) -> Any:
-    for klass in cls.__mro__:
-        init: Callable[..., Any] | None = vars(klass).get("__init__")
-        if init is not None and name in inspect.signature(init).parameters:
-            return inspect.signature(init).parameters[name].default
-    return None

@@ -16,7 +16,8 @@ it holds the run's wall-clock seconds) and ``latest.json`` (the newest pair), ea
 Files can still be damaged afterwards (a full disk, a copy cut short, an empty ``latest.json``).
 :func:`checkpoint_candidates` therefore reads the folder, not only ``latest.json``: every pair whose
 model is a readable zip and whose buffer ends as a pickle does, newest first, so that resuming can
-fall back to an older pair. Pruning keeps the newest ``keep`` pairs that pass that check and never
+fall back to an older pair. A manifest that is not JSON, or records a wall-clock time that is no
+number of seconds (``"abc"``, negative, NaN), damages its pair the same way. Pruning keeps the newest ``keep`` pairs that pass that check and never
 deletes one of them.
 """
 
@@ -127,18 +128,34 @@ def _steps_on_disk(folder: Path) -> list[int]:
     return sorted(steps, reverse=True)
 
 
-def _checkpoint_at(folder: Path, steps: int, latest: dict[str, Any] | None, with_buffer: bool) -> Checkpoint:
-    manifest = _read_json(manifest_path(folder, steps)) or {}
-    wall_clock = manifest.get("wall_clock_s")
+def _checkpoint_at(
+    folder: Path, steps: int, latest: dict[str, Any] | None, with_buffer: bool
+) -> tuple[Checkpoint | None, str | None]:
+    """The checkpoint at ``steps`` as its records give it, or what is wrong with the records."""
+    path = manifest_path(folder, steps)
+    manifest = _read_json(path)
+    if manifest is None and path.exists():
+        return None, f"{path.name} is empty or not a JSON object"
+    source, wall_clock = path.name, (manifest or {}).get("wall_clock_s")
     if wall_clock is None and latest is not None and latest.get("timesteps") == steps:
-        wall_clock = latest.get("wall_clock_s")  # a pair saved before manifests existed
+        source, wall_clock = LATEST, latest.get("wall_clock_s")  # a pair saved before manifests existed
+    seconds = _seconds(wall_clock)
+    if seconds is None:
+        return None, f"{source} records wall_clock_s {wall_clock!r}, not a number of seconds"
     buffer = buffer_path(folder, steps) if with_buffer else None
-    return Checkpoint(steps, model_path(folder, steps), buffer, float(wall_clock or 0.0))
+    return Checkpoint(steps, model_path(folder, steps), buffer, seconds), None
 
 
-def checkpoint_candidates(
-    save_path: str | Path, with_buffer: bool = True
-) -> tuple[list[Checkpoint], list[str]]:
+def _seconds(value: Any) -> float | None:
+    """A recorded wall-clock time in seconds (0 where none was recorded), or ``None`` for a value that is none."""
+    if value is None:
+        return 0.0
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
+        return None  # JSON gives NaN and Infinity too
+    return float(value)
+
+
+def checkpoint_candidates(save_path: str | Path, with_buffer: bool = True) -> tuple[list[Checkpoint], list[str]]:
     """Every checkpoint in ``save_path`` whose files look intact, newest first, and what is wrong with the rest.
 
     :param save_path: the checkpoint folder.
@@ -152,9 +169,10 @@ def checkpoint_candidates(
         problems.append(f"{LATEST} is empty or not JSON")
     intact = []
     for steps in _steps_on_disk(folder):
-        checkpoint = _checkpoint_at(folder, steps, latest, with_buffer)
-        problem = damage(checkpoint)
-        if problem is None:
+        checkpoint, problem = _checkpoint_at(folder, steps, latest, with_buffer)
+        if checkpoint is not None:
+            problem = damage(checkpoint)
+        if checkpoint is not None and problem is None:
             intact.append(checkpoint)
         else:
             problems.append(problem)

@@ -26,8 +26,6 @@ import json
 import sys
 from pathlib import Path
 
-import yaml
-
 from sb3_fog.cli_errors import reported_errors
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.checkpoints import CheckpointError
@@ -107,7 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
         "repeat for more; default: FoG vs METRA, the methods, and each ablation family",
     )
 
-    export = commands.add_parser("export", help="copy the finished runs' config, metrics and evaluations (models too with --with-model) to a folder")
+    export = commands.add_parser(
+        "export", help="copy the finished runs' config, metrics and evaluations (models too with --with-model) to a folder"
+    )
     export.add_argument("dir", help="a folder of run folders")
     export.add_argument("dest", help="where the copies go, under the same relative paths")
     export.add_argument("--overwrite", action="store_true", help="replace destination files that differ from the runs'")
@@ -117,7 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("files", nargs="+", help="experiment or sweep YAML files")
     _add_config_options(validate)
 
-    add_gallery_arguments(commands.add_parser("gallery", help="one HTML page of a model's skills: animations, trajectories, scores, curves"))
+    add_gallery_arguments(
+        commands.add_parser("gallery", help="one HTML page of a model's skills: animations, trajectories, scores, curves")
+    )
     return parser
 
 
@@ -128,13 +130,27 @@ def main(argv: list[str] | None = None) -> int:
         return _eval(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"train": _train, "sweep": _sweep, "report": _report, "export": _export, "validate": _validate,
-                "gallery": gallery_command}
+    commands = {
+        "train": _train,
+        "sweep": _sweep,
+        "report": _report,
+        "export": _export,
+        "validate": _validate,
+        "gallery": gallery_command,
+    }
     try:
         with reported_errors(f"sb3-fog {args.command}"):
             return commands[args.command](args)
-    except (ConfigError, FileNotFoundError, RunExistsError, RunLockedError, CheckpointError, ExportError, GalleryError,
-            ReportError) as error:
+    except (
+        ConfigError,
+        FileNotFoundError,
+        RunExistsError,
+        RunLockedError,
+        CheckpointError,
+        ExportError,
+        GalleryError,
+        ReportError,
+    ) as error:
         parser.exit(EXIT_USAGE, f"sb3-fog {args.command}: error: {error}\n")
     return 0
 
@@ -160,7 +176,7 @@ def _eval(argv: list[str]) -> int:
     run_config = Path(model).parent / "config.yaml" if model else None
     if model and "--help" not in given and run_config is not None and run_config.is_file():
         # A model in a run folder: fill in what its config knows and the user left out.
-        config = config_from_dict(yaml.safe_load(run_config.read_text(encoding="utf-8")), validate=False)
+        config = config_from_dict(load_yaml(run_config), validate=False)
         extra = {"--env": config.env.id, "--out": str(Path(model).parent / "evaluation")}
         if config.score is not None and config.score.name in READY_SCORES:
             extra["--score"] = config.score.name

@@ -48,8 +48,102 @@ class ConfigError(ValueError):
 
 
 # ------------------------------------------------------------------------------------------- YAML
+#: The largest config file read: configs are a few kB, and parsing takes about 70 times a file's size in memory.
+MAX_CONFIG_BYTES = 1_000_000
+#: How deeply mappings and lists may nest (configs nest about 5 deep); PyYAML's composer recurses once a level.
+MAX_YAML_DEPTH = 50
+#: How many values a file may hold with its aliases expanded: 9 aliases of 9 aliases ... ("billion
+#: laughs") are a few lines that copying the config (overrides, ``to_dict``) expands 9**9-fold.
+MAX_YAML_VALUES = 100_000
+
+
+class YAMLLimitError(yaml.YAMLError):
+    """A YAML text breaks a limit of :class:`_Loader`, or repeats ``key`` (a dotted key) on ``lines``."""
+
+    def __init__(self, message: str, key: str = "", lines: tuple[int, int] | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+        self.message = message
+        self.lines = lines
+
+    def where(self, source: str) -> str:
+        """The message, saying where: ``source`` (a file's path, ``the --set value '...'``)."""
+        if self.lines is None:
+            return f"{source}: {self.message}"
+        first, second = self.lines
+        lines = f"twice on line {first}" if first == second else f"on lines {first} and {second}"
+        return f"appears twice in {source}, {lines}: remove one (YAML would keep the last one)"
+
+
 class _Loader(yaml.SafeLoader):
-    """PyYAML reads ``1e-4`` as a string (YAML 1.1 wants ``1.0e-4``); hyperparameter files need floats."""
+    """The YAML loader of configs: PyYAML's ``SafeLoader`` with floats like ``1e-4``, bounded, without duplicate keys.
+
+    PyYAML reads ``1e-4`` as a string (YAML 1.1 wants ``1.0e-4``); hyperparameter files need floats.
+    PyYAML keeps the last of two equal keys, so that a second ``env.id`` silently switches the env:
+    they are refused. Nodes are counted as they are composed (before any Python object is built),
+    aliases with the size of what they expand to, and nesting is bounded before PyYAML's recursion is.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._path: list[str] = []  # the dotted key of the node being composed
+        self._values: dict[int, int] = {}  # id(node) -> values under it, aliases expanded
+        self._heights: dict[int, int] = {}  # id(node) -> its nesting, aliases expanded
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        """Compose one node, refusing it once the file nests or expands beyond the limits."""
+        line = self.peek_event().start_mark.line + 1
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)  # the anchored node, composed before
+            if id(node) not in self._values:
+                raise YAMLLimitError(f"the alias on line {line} refers to a node that contains it (a recursive alias)")
+            return node
+        if self._depth >= MAX_YAML_DEPTH:
+            raise YAMLLimitError(f"nests deeper than {MAX_YAML_DEPTH} levels (line {line})")
+        part = _key_part(index)
+        self._depth += 1
+        self._path.extend([part] if part is not None else [])
+        try:
+            node = super().compose_node(parent, index)
+            if isinstance(node, yaml.MappingNode):
+                self._check_unique_keys(node)
+        finally:
+            self._depth -= 1
+            del self._path[len(self._path) - (part is not None) :]
+        self._count(node, line)
+        return node
+
+    def _count(self, node: yaml.Node, line: int) -> None:
+        children = [] if isinstance(node, yaml.ScalarNode) else node.value
+        if isinstance(node, yaml.MappingNode):
+            children = [child for pair in children for child in pair]
+        values = 1 + sum(self._values[id(child)] for child in children)
+        height = 1 + max((self._heights[id(child)] for child in children), default=0)
+        if values > MAX_YAML_VALUES:
+            raise YAMLLimitError(f"holds more than {MAX_YAML_VALUES:,} values, aliases expanded (at line {line})")
+        if height > MAX_YAML_DEPTH:
+            raise YAMLLimitError(f"nests deeper than {MAX_YAML_DEPTH} levels with its aliases expanded (line {line})")
+        self._values[id(node)], self._heights[id(node)] = values, height
+
+    def _check_unique_keys(self, node: yaml.MappingNode) -> None:
+        lines: dict[tuple[str, str], int] = {}  # (tag, text) of each key -> its line
+        for key, _ in node.value:
+            if not isinstance(key, yaml.ScalarNode):
+                continue  # a mapping or list as a key: SafeLoader refuses it when it constructs the mapping
+            line = key.start_mark.line + 1
+            if (key.tag, key.value) in lines:
+                dotted = shortened(".".join([*self._path, key.value]), 200)
+                raise YAMLLimitError("a duplicate key", dotted, (lines[key.tag, key.value], line))
+            lines[key.tag, key.value] = line
+
+
+def _key_part(index: Any) -> str | None:
+    """The part of the dotted key that PyYAML's ``index`` of a node adds: its key's text in a mapping,
+    its position in a list, none for a key itself or the document."""
+    if isinstance(index, yaml.ScalarNode):
+        return str(index.value)
+    return str(index) if isinstance(index, int) and not isinstance(index, bool) else None
 
 
 _Loader.add_implicit_resolver(
@@ -59,26 +153,62 @@ _Loader.add_implicit_resolver(
 )
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping (``1e-4`` is a float), or raise :class:`ConfigError`."""
+def read_yaml(text: str, source: str) -> Any:
+    """Parse YAML text with the config loader, or raise :class:`ConfigError` in one line naming ``source``.
+
+    :param text: the YAML text.
+    :param source: what it is, for the message (a file's path, ``--set value``).
+    :raises ConfigError: a duplicate key (naming it and both lines), too deep or too large, or not YAML.
+    """
+    try:
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+    except YAMLLimitError as error:
+        raise ConfigError(error.key, error.where(source)) from None
+    except yaml.YAMLError as error:
+        lines = " ".join(line.strip() for line in str(error).splitlines() if line.strip())
+        raise ConfigError("", f"{source} is not valid YAML: {lines}") from error
+
+
+def read_text_file(path: str | Path, limit: int = MAX_CONFIG_BYTES) -> str:
+    """A UTF-8 text file of at most ``limit`` bytes, or :class:`ConfigError` saying why not (in one line)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError("", f"config file not found: {path}")
+    with open(path, "rb") as file:
+        data = file.read(limit + 1)  # not stat(): a file can grow while it is read
+    if len(data) > limit:
+        raise ConfigError("", f"{path} is larger than {limit:,} bytes: not a config file")
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_Loader)  # a SafeLoader subclass
-    except yaml.YAMLError as error:
-        raise ConfigError("", f"{path} is not valid YAML: {error}") from error
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError("", f"{path} is not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start})") from None
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping (``1e-4`` is a float; sizes bounded, no duplicate keys), or raise :class:`ConfigError`."""
+    path = Path(path)
+    data = read_yaml(read_text_file(path), str(path))
     if not isinstance(data, dict):
         raise ConfigError("", f"{path} must hold a mapping of config keys, got {type(data).__name__}")
     return data
 
 
 def parse_value(text: str) -> Any:
-    """A ``--set`` value as YAML: ``3e-4`` -> float, ``[64, 64]`` -> list, ``null`` -> None, ``abc`` -> str."""
+    """A ``--set`` value as YAML: ``3e-4`` -> float, ``[64, 64]`` -> list, ``null`` -> None, ``abc`` -> str.
+
+    :raises ConfigError: the value breaks a limit of the loader or repeats a key (it is no plain string either).
+    """
     try:
         return yaml.load(text, Loader=_Loader)
+    except YAMLLimitError as error:
+        raise ConfigError(error.key, error.where(f"the --set value {shortened(text)!r}")) from None
     except yaml.YAMLError:
         return text
+
+
+def shortened(text: str, length: int = 60) -> str:
+    """``text``, cut to ``length`` characters with ``...`` (for messages that quote what a user gave)."""
+    return text if len(text) <= length else f"{text[: length - 3]}..."
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
@@ -86,7 +216,10 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
         raise ConfigError("", f"--set takes key=value (dotted keys, e.g. algo_kwargs.learning_rate=3e-4), got {text!r}")
-    return key.strip(), parse_value(value)
+    try:
+        return key.strip(), parse_value(value)
+    except ConfigError as error:  # a key repeated inside the value: name it from the top
+        raise ConfigError(f"{key.strip()}.{error.key}" if error.key else "", error.message) from None
 
 
 def apply_overrides(
@@ -103,6 +236,8 @@ def apply_overrides(
         if not isinstance(key, str) or not key or any(not part for part in key.split(".")):
             raise ConfigError(str(key), f"is not a dotted config key{source}")
         parts = key.split(".")
+        if len(parts) > MAX_YAML_DEPTH:  # a mapping that deep is refused in a file too
+            raise ConfigError(shortened(key), f"nests deeper than {MAX_YAML_DEPTH} levels{source}")
         node = result
         for depth, part in enumerate(parts[:-1]):
             child = node.get(part)
@@ -317,7 +452,11 @@ def type_name(annotation: Any) -> str:
         return "null"
     if typing.get_origin(annotation) in (typing.Union, types.UnionType):
         return " or ".join(type_name(member) for member in typing.get_args(annotation))
-    if dataclasses.is_dataclass(annotation) or annotation in (dict, Mapping) or typing.get_origin(annotation) in (dict, Mapping):
+    if (
+        dataclasses.is_dataclass(annotation)
+        or annotation in (dict, Mapping)
+        or typing.get_origin(annotation) in (dict, Mapping)
+    ):
         return "a mapping"
     return getattr(annotation, "__name__", None) or str(annotation).replace("typing.", "")
 

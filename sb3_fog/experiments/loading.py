@@ -22,16 +22,17 @@ from sb3_fog.experiments.config import (
 from sb3_fog.experiments.validation import validate_config
 
 
-def config_from_dict(data: Mapping[str, Any], validate: bool = True) -> ExperimentConfig:
+def config_from_dict(data: Mapping[str, Any], validate: bool = True, machine: bool = True) -> ExperimentConfig:
     """Build an :class:`ExperimentConfig` from a mapping (no ``profiles``) and validate it.
 
     :param data: the config's keys.
-    :param validate: also run the semantic checks (env id, score, method, algorithm arguments).
+    :param validate: also run the semantic checks (env id, score, method, algorithm arguments, sizes).
+    :param machine: with ``validate``, also check that this machine can train it (memory, GPU index).
     :raises ConfigError: naming the key at fault.
     """
     config = read_config(data)
     if validate:
-        validate_config(config)
+        validate_config(config, machine=machine)
     return config
 
 

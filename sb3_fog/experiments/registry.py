@@ -126,6 +126,15 @@ def constructor_parameters(creator: Callable[..., Any]) -> tuple[dict[str, Param
     return parameters, True  # **kwargs kept for something else (a wrapped base env): anything may be meant
 
 
+def constructor_default(cls: type, name: str) -> Any:
+    """The default of the keyword ``name`` in the first ``__init__`` of ``cls``'s MRO that takes it (``None``: none does)."""
+    for klass in cls.__mro__:
+        init: Callable[..., Any] | None = vars(klass).get("__init__")
+        if init is not None and name in inspect.signature(init).parameters:
+            return inspect.signature(init).parameters[name].default
+    return None
+
+
 def torch_module_class(name: str) -> type | None:
     """The ``torch.nn`` class a config names (``"ReLU"``, ``"nn.ReLU"``, ``"torch.nn.ReLU"``), or ``None``."""
     import torch.nn

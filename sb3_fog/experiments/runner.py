@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import torch as th
-import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog.callbacks import SkillEvaluationCallback
@@ -52,12 +51,12 @@ from sb3_fog.experiments.checkpoints import (
     write_json_atomically,
     write_text_atomically,
 )
-from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, dump_config, plain
+from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, dump_config, load_yaml, plain
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
 from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
-from sb3_fog.experiments.validation import budget_timesteps
+from sb3_fog.experiments.validation import SEED_LIMIT, budget_timesteps, validate_config
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.saved_models import load_model as load_saved_model
 
@@ -108,7 +107,7 @@ def is_finished(out_dir: str | Path) -> bool:
 
 
 def _check_same_config(config: ExperimentConfig, saved_path: Path) -> None:
-    saved = yaml.safe_load(saved_path.read_text(encoding="utf-8"))
+    saved = load_yaml(saved_path)
     current = plain(config.to_dict())
     changed = sorted(
         key for key in set(saved) | set(current) if key not in RESUMABLE_KEYS and saved.get(key) != current.get(key)
@@ -142,7 +141,7 @@ def train(
         result = train(load_config("configs/tiny_point.yaml"), "runs/tiny")
         print(result.report["metrics"]["state_coverage"])
 
-    :param config: a validated config.
+    :param config: a config; it is validated before the run folder is created or touched.
     :param out_dir: the run folder (an empty or missing one for a new run).
     :param resume: continue the run in ``out_dir`` instead of refusing to touch it.
     :param callbacks: more SB3 callbacks (after the checkpoint and evaluation callbacks).
@@ -150,9 +149,11 @@ def train(
     :raises RunExistsError: ``out_dir`` holds a run (finished or not) and ``resume`` is off.
     :raises RunLockedError: another process is training in ``out_dir``.
     :raises CheckpointError: ``resume`` finds checkpoint files, but none that loads.
-    :raises ConfigError: a resumed run's config differs from the saved one beyond :data:`RESUMABLE_KEYS`.
+    :raises ConfigError: the config cannot train (:func:`~sb3_fog.experiments.validation.validate_config`),
+        or a resumed run's config differs from the saved one beyond :data:`RESUMABLE_KEYS`.
     """
     out = Path(out_dir)
+    validate_config(config)  # before the folder exists: a folder of a config that cannot train blocks a retry
     with run_lock(out):
         return _train_locked(config, out, resume, callbacks, provenance)
 
@@ -174,6 +175,8 @@ def _read_report(out: Path) -> dict[str, Any]:
         report = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         report = error
+    if isinstance(report, dict) and not _is_count(report.get("total_timesteps")):
+        report = ValueError(f"total_timesteps is {report.get('total_timesteps')!r}, not a number of steps")
     if not isinstance(report, dict):
         raise RunExistsError(
             f"{path} is damaged ({report}); it marks the run finished: restore it, or delete it to resume the "
@@ -182,9 +185,11 @@ def _read_report(out: Path) -> dict[str, Any]:
     return report
 
 
-def _resume_point(
-    config: ExperimentConfig, out: Path, resume: bool, budget: int
-) -> tuple[list[Checkpoint], RunResult | None]:
+def _is_count(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _resume_point(config: ExperimentConfig, out: Path, resume: bool, budget: int) -> tuple[list[Checkpoint], RunResult | None]:
     """The checkpoints to resume from (newest first; none: from step 0), or the result of a run that
     has already trained ``budget`` steps. Refuses what must not be touched."""
     state = run_state(out)
@@ -195,17 +200,13 @@ def _resume_point(
     if (out / CONFIG_FILE).is_file():
         _check_same_config(config, out / CONFIG_FILE)
     report = _read_report(out) if state == "finished" else None
-    if report is not None and report.get("total_timesteps", 0) >= budget:
+    if report is not None and report["total_timesteps"] >= budget:
         return [], RunResult(out, report, trained=False)
     candidates = resume_candidates(out / "checkpoints")
-    if report is not None:
-        if not candidates:
-            steps = report.get("total_timesteps")
-            raise RunExistsError(
-                f"{out} finished at {steps} steps without a checkpoint to continue from (checkpoint_every: 0)"
-            )
-        (out / METRICS_FILE).unlink()  # a larger budget: train on from the final checkpoint
-    elif not candidates and state is not None:
+    if report is not None and not candidates:
+        steps = report["total_timesteps"]
+        raise RunExistsError(f"{out} finished at {steps} steps without a checkpoint to continue from (checkpoint_every: 0)")
+    if report is None and not candidates and state is not None:
         warnings.warn(f"{out} has no checkpoint: training its run again from step 0", CheckpointWarning, 4)
     return candidates, None
 
@@ -221,7 +222,6 @@ def _train_locked(
     candidates, done = _resume_point(config, out, resume, budget)
     if done is not None:
         return done
-    dump_config(config, out / CONFIG_FILE)
 
     th.set_num_threads(config.torch_threads)
     session_start = time.perf_counter()
@@ -233,6 +233,10 @@ def _train_locked(
     eval_env = build_eval_env(config, score)
     try:
         model, checkpoint = _model_for_session(config, candidates, env, out)
+        # Nothing in the folder changes before here: a resume that fails to load leaves the run as it was.
+        # A finished run given a larger budget trains on from its final checkpoint: it is finished no more.
+        (out / METRICS_FILE).unlink(missing_ok=True)
+        dump_config(config, out / CONFIG_FILE)
         # The evaluations a killed session made after its checkpoint (all of them without one) are redone.
         _drop_evaluations_after(out / EVALUATIONS_FILE, checkpoint.timesteps if checkpoint is not None else 0)
         wall_clock_offset = checkpoint.wall_clock_s if checkpoint is not None else 0.0
@@ -277,7 +281,7 @@ def _model_for_session(
         return build_model(config, env, tensorboard_log), None
 
     def load(checkpoint: Checkpoint) -> Any:
-        seed = config.seed + checkpoint.timesteps
+        seed = (config.seed + checkpoint.timesteps) % SEED_LIMIT  # numpy's legacy seeding takes 32 bits
         return load_model(config, checkpoint.model, env, tensorboard_log, checkpoint.replay_buffer, seed=seed)
 
     return load_newest(candidates, load, out / "checkpoints")
@@ -407,4 +411,4 @@ def load_run_config(out_dir: str | Path) -> ExperimentConfig:
     path = Path(out_dir) / CONFIG_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found: is {out_dir} a run folder written by sb3-fog train?")
-    return config_from_dict(yaml.safe_load(path.read_text(encoding="utf-8")))
+    return config_from_dict(load_yaml(path), machine=False)  # trained, perhaps elsewhere: read it here, not train it

@@ -56,10 +56,11 @@ from sb3_fog.experiments.config import (
     plain,
     read_dataclass,
     resolve_profile,
+    shortened,
 )
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import RunLockedError, is_locked
-from sb3_fog.experiments.validation import SAFE_NAME
+from sb3_fog.experiments.validation import check_folder_name
 
 EXECUTORS = ("local", "ray")
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
@@ -136,12 +137,9 @@ def expand_sweep(
     sweep: SweepConfig = read_dataclass(SweepConfig, load_yaml(path))
     if seeds is not None:
         sweep.seeds = list(seeds)
-    for name in [sweep.name, *sweep.settings]:
-        if not SAFE_NAME.match(str(name)):
-            raise ConfigError(
-                "settings" if name != sweep.name else "name",
-                f"{name!r} must use only letters, digits and _ . + - (it names folders)",
-            )
+    check_folder_name("name", sweep.name)
+    for setting in sweep.settings:
+        check_folder_name(f"settings.{shortened(str(setting))}", str(setting))
     if not sweep.seeds:
         raise ConfigError("seeds", "is empty")
     for index, rule in enumerate(sweep.exclude):

@@ -2,7 +2,9 @@
 
 The schema (unknown keys, types, missing keys) is checked when the dataclasses are read; this
 module checks what the names mean: the env id is registered and has a state layout, the score and
-method exist and their arguments match their signatures, the budget can be counted in env steps.
+method exist and their arguments match their signatures, the budget can be counted in env steps;
+and the sizes (:mod:`sb3_fog.experiments.limits`): seeds numpy takes, skill spaces, budgets and text
+within bounds, devices torch knows, and a replay buffer and networks that fit this machine's memory.
 """
 
 from __future__ import annotations
@@ -27,6 +29,19 @@ from sb3_fog.experiments.config import (
     read_dataclass,
     unknown_key_error,
 )
+from sb3_fog.experiments.limits import (
+    MAX_ENVS,
+    MAX_EPOCHS,
+    MAX_NAME_CHARS,
+    MAX_SKILLS,
+    MAX_TIMESTEPS,
+    MAX_TORCH_THREADS,
+    SEED_LIMIT,
+    check_device,
+    check_machine,
+    check_range,
+    check_text,
+)
 from sb3_fog.experiments.registry import (
     HEAVY_SCORES,
     METHODS,
@@ -49,16 +64,48 @@ SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 _GYM_MAKE_ARGS = {name: Parameter(Any, False) for name in ("max_episode_steps", "disable_env_checker", "render_mode")}
 
 #: FoGWrapper arguments the ``env`` section sets itself (or the runner does).
-_MANAGED_WRAPPER_ARGS = ("env", "skill_dim", "discrete", "score", "score_every", "score_key", "state_normalization", "skills", "phi")
+_MANAGED_WRAPPER_ARGS = (
+    "env",
+    "skill_dim",
+    "discrete",
+    "score",
+    "score_every",
+    "score_key",
+    "state_normalization",
+    "skills",
+    "phi",
+)
 
 
-def validate_config(config: ExperimentConfig) -> None:
-    """Raise :class:`ConfigError` (naming the key) for anything that would fail once training starts."""
+#: Numbers of the top level and of ``eval`` with their bounds: minimum, maximum and the maximum's reason.
+_SEED_RANGE = (0, SEED_LIMIT - 1, " (numpy takes 32-bit seeds)")  # nor a negative one
+_RANGES: dict[str, tuple[int, int | None, str]] = {
+    "seed": _SEED_RANGE,
+    "checkpoint_every": (0, None, ""),
+    "torch_threads": (1, MAX_TORCH_THREADS, ""),
+    "keep_checkpoints": (1, None, ""),
+    "trajectories_per_epoch": (1, None, ""),
+    "verbose": (0, None, ""),
+}
+_EVAL_RANGES: dict[str, tuple[int, int | None, str]] = {
+    "every": (0, None, ""),
+    "n_skills": (1, MAX_SKILLS, ""),
+    "video_every": (0, None, ""),
+    "video_skills": (1, MAX_SKILLS, ""),
+    "seed": _SEED_RANGE,
+}
+
+
+def validate_config(config: ExperimentConfig, machine: bool = True) -> None:
+    """Raise :class:`ConfigError` (naming the key) for anything that would fail once training starts.
+
+    :param config: the config, read by :func:`~sb3_fog.experiments.config.read_config`.
+    :param machine: also check that this machine can train it (its memory, the GPU it names); off
+        for a run folder trained elsewhere that is only read or evaluated here.
+    """
+    check_text(config)  # first: the messages below quote values
     for key in ("name", "setting"):
-        if not SAFE_NAME.match(getattr(config, key)):
-            raise ConfigError(
-                key, f"must use only letters, digits and _ . + - (it names folders), got {getattr(config, key)!r}"
-            )
+        check_folder_name(key, getattr(config, key))
     if config.method not in METHODS:
         raise ConfigError("method", f"names an unknown method {config.method!r}; choose one of {', '.join(sorted(METHODS))}")
     _check_env(config.env, config.method)
@@ -79,12 +126,21 @@ def validate_config(config: ExperimentConfig) -> None:
             "must be true with a CLIP score and vec_env 'subproc' (one model in the main process, not one per env)",
         )
     check_algorithm(config)
+    check_device("algo_kwargs.device", config.algo_kwargs.get("device", "auto"))
     _check_budget(config)
     _check_eval(config)
-    for key in ("seed", "checkpoint_every", "torch_threads", "keep_checkpoints", "trajectories_per_epoch", "verbose"):
-        minimum = 0 if key in ("seed", "checkpoint_every", "verbose") else 1  # numpy takes no negative seed
-        if getattr(config, key) < minimum:
-            raise ConfigError(key, f"must be >= {minimum}, got {getattr(config, key)}")
+    for key, (minimum, maximum, why) in _RANGES.items():
+        check_range(key, getattr(config, key), minimum, maximum, why)
+    if machine:
+        check_machine(config)  # last: it builds the env once, for its spaces
+
+
+def check_folder_name(key: str, name: str) -> None:
+    """Refuse a name that cannot name a folder everywhere: too long, or other than letters, digits and ``_ . + -``."""
+    if len(name) > MAX_NAME_CHARS:
+        raise ConfigError(key, f"is {len(name):,} characters long; at most {MAX_NAME_CHARS} (it names folders)")
+    if not SAFE_NAME.match(name):
+        raise ConfigError(key, f"must use only letters, digits and _ . + - (it names folders), got {name!r}")
 
 
 def _check_env(env: EnvConfig, method: str) -> None:
@@ -95,9 +151,8 @@ def _check_env(env: EnvConfig, method: str) -> None:
         raise ConfigError(
             "env.id", f"{env.id!r} has no state layout for the evaluation metrics; use one of {', '.join(sorted(LAYOUTS))}"
         )
-    for key in ("skill_dim", "score_every", "n_envs"):
-        if getattr(env, key) < 1:
-            raise ConfigError(f"env.{key}", f"must be >= 1, got {getattr(env, key)}")
+    for key, maximum in (("skill_dim", MAX_SKILLS), ("score_every", None), ("n_envs", MAX_ENVS)):
+        check_range(f"env.{key}", getattr(env, key), 1, maximum)
     if env.discrete and env.skill_dim < 2:
         raise ConfigError("env.skill_dim", "must be >= 2 with discrete skills (one-hots)")
     if env.score_key is not None and method not in SKILL_METHODS:
@@ -109,7 +164,8 @@ def _check_env(env: EnvConfig, method: str) -> None:
             raise ConfigError("env.state_normalization", f"has no use with {method}: it trains on raw states")
         if env.id not in STATE_STATISTICS:
             raise ConfigError(
-                "env.state_normalization", f"no preset statistics for {env.id!r} (known: {', '.join(sorted(STATE_STATISTICS))})"
+                "env.state_normalization",
+                f"no preset statistics for {env.id!r} (known: {', '.join(sorted(STATE_STATISTICS))})",
             )
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
@@ -162,6 +218,8 @@ def validate_score(score: ScoreConfig, key: str) -> None:
             )
         if not (score.name == "noisy" and name == "score"):
             check_value(f"{key}.kwargs.{name}", value, parameters[name].annotation)
+        if name == "device":  # CLIP's and the instruction networks': torch must know it
+            check_device(f"{key}.kwargs.device", value)
     for name, parameter in parameters.items():
         if parameter.required and name not in score.kwargs:
             raise ConfigError(f"{key}.kwargs.{name}", f"is missing (score {score.name!r} needs it)")
@@ -197,21 +255,22 @@ def _check_budget(config: ExperimentConfig) -> None:
             "profiles: --profile cpu or --profile paper)",
         )
     key = "epochs" if config.epochs is not None else "total_timesteps"
-    if getattr(config, key) < 1:
-        raise ConfigError(key, f"must be >= 1, got {getattr(config, key)}")
+    check_range(key, getattr(config, key), 1, MAX_EPOCHS if key == "epochs" else MAX_TIMESTEPS)
     if key == "epochs" and episode_length(config) is None:
         raise ConfigError(
             "epochs",
             f"cannot be counted in steps: {config.env.id} has no time limit; "
             "set env.kwargs.max_episode_steps or total_timesteps",
         )
+    if budget_timesteps(config) > MAX_TIMESTEPS:
+        raise ConfigError(key, f"makes a budget of {budget_timesteps(config):,} env steps; at most {MAX_TIMESTEPS:,}")
 
 
 def _check_eval(config: ExperimentConfig) -> None:
     evaluation = config.eval
-    for key, minimum in (("every", 0), ("n_skills", 1), ("video_every", 0), ("video_skills", 1), ("seed", 0)):
-        if getattr(evaluation, key) is not None and getattr(evaluation, key) < minimum:
-            raise ConfigError(f"eval.{key}", f"must be >= {minimum}, got {getattr(evaluation, key)}")
+    for key, (minimum, maximum, why) in _EVAL_RANGES.items():
+        if getattr(evaluation, key) is not None:  # eval.seed: None is 1000 + the run's seed
+            check_range(f"eval.{key}", getattr(evaluation, key), minimum, maximum, why)
     if evaluation.region is not None:
         if evaluation.region not in REGION_NAMES:
             raise ConfigError(
