@@ -662,7 +662,16 @@ def test_the_registry_checks_the_timeout(tmp_path):
     score_file.write_text(ANT_NORTH)
     with pytest.raises(ConfigError, match="timeout"):
         load_config(tiny, overrides=[f"score={{name: llm_file, kwargs: {{path: {score_file}, timeout: 0}}}}"])
+    with pytest.raises(ConfigError, match="allow_unconfined"):
+        load_config(tiny, overrides=[f"score={{name: llm_file, kwargs: {{path: {score_file}, allow_unconfined: 'yes'}}}}"])
+    config = load_config(tiny, overrides=[f"score={{name: llm_file, kwargs: {{path: {score_file}, allow_unconfined: true}}}}"])
+    from sb3_fog.experiments.registry import build_score
 
+    built = build_score(config.score, seed=0)
+    try:
+        assert built.allow_unconfined is True
+    finally:
+        built.close()
 
 
 def test_the_cli_batches_an_llm_score_over_its_envs(tmp_path):

@@ -47,7 +47,6 @@ METHODS: dict[str, type[BaseAlgorithm]] = {
 }
 
 
-
 def algorithm_name(method: str) -> str:
     """The name :func:`sb3_fog.saved_models.load_model` knows a config method's class by (METRA+ is
     ``fog``, DoDont+ is ``dodont``): files saved before the class was recorded load by it."""
@@ -164,14 +163,17 @@ def make_clip_score(intentions: Any, **kwargs: Any) -> CLIPScore:
     return CLIPScore(clip_intentions(intentions), **kwargs)
 
 
-def make_llm_file_score(path: str, alpha: float | None = None, name: str | None = None, timeout: float = 10.0) -> Score:
+def make_llm_file_score(
+    path: str, alpha: float | None = None, name: str | None = None, timeout: float = 10.0, allow_unconfined: bool = False
+) -> Score:
     """A reviewed LLM-written score file (:func:`sb3_fog.llm.load_score_file`), run in a confined worker.
 
     ``timeout``: wall-clock seconds one batch may take before training stops with a ScoreError.
+    ``allow_unconfined``: run it even where the worker lacks a required layer (docs/scores.md).
     """
     from sb3_fog.llm import load_score_file  # the llm package is only needed for this score
 
-    return load_score_file(path, alpha=alpha, name=name, timeout=timeout)
+    return load_score_file(path, alpha=alpha, name=name, timeout=timeout, allow_unconfined=allow_unconfined)
 
 
 def make_noisy_score(
@@ -219,6 +221,8 @@ def _check_llm_file(kwargs: dict[str, Any], key: str) -> None:
     timeout = kwargs.get("timeout")
     if isinstance(timeout, (int, float)) and not timeout > 0:
         raise ConfigError(f"{key}.timeout", f"must be > 0 seconds, got {timeout}")
+    if not isinstance(kwargs.get("allow_unconfined", False), bool):
+        raise ConfigError(f"{key}.allow_unconfined", f"must be true or false, got {kwargs['allow_unconfined']!r}")
 
 
 def _check_noisy(kwargs: dict[str, Any], key: str) -> None:
@@ -294,4 +298,3 @@ def build_score(config: Any, seed: int | None = None) -> Score | None:
 
 # ---------------------------------------------------------------------------------------- regions
 REGION_NAMES: tuple[str, ...] = tuple(sorted(REGIONS))
-

@@ -58,9 +58,9 @@ MODULES: dict[str, dict[str, str | None]] = {
 #: only the types of :data:`DTYPES`.
 KEYWORDS = frozenset(
     {
-        "a_max", "a_min", "append", "atol", "axis", "ddof", "decimals", "default", "discont", "dtype", "endpoint",
-        "equal_nan", "initial", "keepdims", "left", "max", "min", "n", "num", "ord", "period", "prepend", "retstep",
-        "reverse", "right", "rtol", "start", "strict", "where",
+        "a_max", "a_min", "append", "atol", "axis", "copy", "ddof", "decimals", "default", "discont", "dtype",
+        "endpoint", "equal_nan", "fp", "initial", "keepdims", "left", "max", "min", "n", "num", "ord", "period",
+        "prepend", "retstep", "reverse", "right", "rtol", "start", "strict", "where", "xp",
     }
 )  # fmt: skip
 
