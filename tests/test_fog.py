@@ -7,10 +7,18 @@ import torch as th
 from conftest import tiny_fog
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_fog import LSD, METRA, DoDont, FoG, FoGWrapper
 from sb3_fog.fog import MetraPolicy
-from sb3_fog.scores import point_north
+from sb3_fog.scores import (
+    StateScore,
+    ant_north,
+    halfcheetah_front_tip_upright,
+    halfcheetah_not_flipped,
+    halfcheetah_run_minus_flip,
+    point_north,
+)
 
 
 def north_env(**kwargs):
@@ -265,6 +273,38 @@ def test_episode_train_freq_with_several_envs_becomes_steps_per_env(tmp_path):
     untimed = make_vec_env(lambda: FoGWrapper(gym.make("sb3_fog/PointNav-v0", max_episode_steps=None).unwrapped, skill_dim=2), n_envs=2)
     with pytest.raises(ValueError, match="one env only.*train_freq=\\(episode_length, 'step'\\)"):
         tiny_fog(untimed)
+
+
+def lambda_north() -> StateScore:
+    return StateScore(lambda state: state[1] > 0.0, alpha=0.0, name="north")  # as the README's recipe writes one
+
+
+@pytest.mark.parametrize(
+    ("env_id", "make_score"),
+    [
+        ("sb3_fog/PointNav-v0", lambda_north),
+        ("sb3_fog/PointNav-v0", point_north),
+        ("sb3_fog/HalfCheetah-v0", halfcheetah_front_tip_upright),
+        ("sb3_fog/HalfCheetah-v0", halfcheetah_not_flipped),
+        ("sb3_fog/HalfCheetah-v0", halfcheetah_run_minus_flip),
+        ("sb3_fog/Ant-v0", ant_north),
+    ],
+)
+def test_fog_learns_in_subprocess_envs_with_every_ready_score_and_a_lambda(env_id, make_score):
+    # An episode train_freq with several envs asks each worker for its time limit; the workers used to
+    # send their whole spec, whose FoGWrapper kwargs hold the score: a lambda did not pickle (EOFError).
+    env = make_vec_env(env_id, n_envs=2, vec_env_cls=SubprocVecEnv, wrapper_class=FoGWrapper,
+                       wrapper_kwargs={"skill_dim": 2, "score": make_score()})
+    try:
+        model = tiny_fog(env, train_freq=(1, "episode"), learning_starts=50, batch_size=16, gradient_steps=1)
+        limit = env.get_attr("max_episode_steps")[0]
+        assert (model.train_freq.frequency, model.train_freq.unit.value) == (limit // 2, "step")
+        model.learn(2 * limit)
+        assert model._n_updates > 0
+        # the spec itself crosses the pipe too, score and all
+        assert env.get_attr("spec")[0].additional_wrappers[-1].kwargs["score"].name == make_score().name
+    finally:
+        env.close()
 
 
 def test_action_noise_is_accepted_and_n_steps_is_refused_with_the_reason():

@@ -1,3 +1,6 @@
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
@@ -76,6 +79,17 @@ def test_bad_constructor_arguments():
         StateScore(lambda s: True, alpha=1.5)
     with pytest.raises(TypeError, match="callable"):
         StateScore("not a function")  # type: ignore[arg-type]
+
+
+def test_a_lambda_or_closure_score_survives_plain_pickle_and_deepcopy_keeps_it():
+    # SubprocVecEnv's answers (get_attr, env.spec) come back through plain pickle, which refuses lambdas.
+    threshold = 0.5
+    closure = StateScore(lambda s: s[0] > threshold, alpha=0.25, name="east")
+    states = np.array([[1.0], [0.0]])
+    restored = pickle.loads(pickle.dumps(closure))
+    assert (restored.name, restored.alpha) == ("east", 0.25)
+    assert restored(states).tolist() == [1.0, 0.25]
+    assert copy.deepcopy(closure).fn is closure.fn and copy.copy(closure).fn is closure.fn  # as before
 
 
 def test_metra_plus_halfcheetah_score():

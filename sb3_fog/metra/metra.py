@@ -342,8 +342,7 @@ class METRA(SAC):
             return
         if self.env is None:  # loaded without an env: set_env converts for the env it gets
             return
-        limits = self.env.get_attr("spec")
-        lengths = {getattr(spec, "max_episode_steps", None) for spec in limits}
+        lengths = set(self._episode_limits())
         if len(lengths) != 1 or None in lengths:
             raise ValueError(
                 f"train_freq=({train_freq.frequency}, 'episode') counts episodes, which SB3 allows with one env only; with "
@@ -354,6 +353,14 @@ class METRA(SAC):
         if self.verbose:
             print(f"{type(self).__name__}: train_freq ({train_freq.frequency}, 'episode') with {self.n_envs} envs -> ({steps}, 'step')")
         self.train_freq = TrainFreq(steps, TrainFrequencyUnit.STEP)
+
+    def _episode_limits(self) -> list[int | None]:
+        """Each env's time limit: FoGWrapper's ``max_episode_steps`` (an int from each worker; the spec
+        of a subprocess env would travel with everything in it, its score included), else the spec's."""
+        assert self.env is not None
+        if self.env.has_attr("max_episode_steps"):
+            return self.env.get_attr("max_episode_steps")
+        return [getattr(spec, "max_episode_steps", None) for spec in self.env.get_attr("spec")]
 
     def _setup_model(self) -> None:
         if self.target_entropy == "metra":

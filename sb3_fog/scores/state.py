@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
 from collections.abc import Callable
 from typing import Any
 
+import cloudpickle
 import numpy as np
 
 from sb3_fog.scores.base import Score, ScoreError
@@ -23,6 +26,10 @@ class StateScore(Score):
         >>> score = StateScore(lambda s: s[1] > 0.0, alpha=0.1, name="north")
         >>> score(np.array([[0.0, 2.0], [0.0, -2.0]])).tolist()
         [1.0, 0.10000000149011612]
+
+    A StateScore pickles whatever its function is: a module-level function goes by name, a lambda or a
+    closure by value (with cloudpickle), so the score crosses to and from subprocess envs
+    (``SubprocVecEnv``'s ``get_attr``, ``env.spec``) with plain pickle on the other side.
 
     :param fn: the function of one raw state (or of a batch, with ``batched=True``).
     :param alpha: the score of an undesirable state, in [0, 1].
@@ -60,3 +67,24 @@ class StateScore(Score):
                 return np.where(raw.astype(bool), 1.0, self.alpha)
             return raw
         return np.array([self._to_score(self.fn(state)) for state in states], dtype=object)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Plain pickle (what SubprocVecEnv's answers to get_attr use) refuses lambdas and closures:
+        # the function travels as cloudpickle's bytes, which plain pickle carries.
+        return {**self.__dict__, "fn": cloudpickle.dumps(self.fn)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        fn = state["fn"]  # a score pickled by an older sb3_fog holds the function itself
+        self.__dict__.update(state, fn=pickle.loads(fn) if isinstance(fn, bytes) else fn)
+
+    def __copy__(self) -> StateScore:
+        clone = object.__new__(type(self))
+        clone.__dict__.update(self.__dict__)
+        return clone
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> StateScore:
+        # Not through __getstate__: copy.deepcopy keeps a function itself, as it did before.
+        clone = object.__new__(type(self))
+        memo[id(self)] = clone
+        clone.__dict__.update(copy.deepcopy(self.__dict__, memo))
+        return clone

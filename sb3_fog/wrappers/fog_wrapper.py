@@ -179,6 +179,16 @@ class FoGWrapper(SkillReward):
         return kwargs
 
     @property
+    def max_episode_steps(self) -> int | None:
+        """The time limit of the env this wrapper wraps (its spec's), or ``None`` if it has none.
+
+        What :class:`sb3_fog.METRA` asks subprocess envs for to convert ``train_freq``: an int crosses
+        the pipe where the whole spec would carry the score with it (a CLIP model, for one).
+        """
+        spec = self._given_env.spec
+        return None if spec is None else spec.max_episode_steps
+
+    @property
     def state_normalization(self) -> StateStatistics | None:
         """The fixed statistics the state part of the observation is normalised with, if any."""
         try:
