@@ -8,7 +8,9 @@ the skills' trajectories to ``demo_skills.png``. The same function backs the lea
 
 ``python -m sb3_fog.demo --pretrained`` trains nothing: it evaluates the trained HalfCheetah models
 committed under ``models/`` (METRA and FoG, "do not flip over") as their runs' configs say, prints
-their flips and coverage, and draws their skills side by side (``halfcheetah_skills.png``).
+their flips and coverage, and draws their skills side by side (``halfcheetah_skills.png``). That is a
+re-evaluation: each line and panel names the CPU it ran on and what the run recorded in its
+``metrics.json``, which another CPU need not give again (:mod:`sb3_fog.reevaluation`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fog import FoG
 from sb3_fog.metra import METRA
 from sb3_fog.plotting import plot_skill_trajectories
+from sb3_fog.reevaluation import cpu_name, recorded_metrics, reevaluation_label
 from sb3_fog.scores import point_north
 from sb3_fog.wrappers import FoGWrapper
 
@@ -122,15 +125,19 @@ def show_pretrained(out: str, models_dir: Path = MODELS_DIR) -> list[tuple[str, 
     from sb3_fog.plotting import evaluation_summary
 
     results = [evaluate_pretrained(name, models_dir) for name in PRETRAINED]
-    figure = Figure(figsize=(6.0 * len(results), 5.0))
+    cpu = cpu_name()
+    figure = Figure(figsize=(6.0 * len(results), 5.4))
     FigureCanvasAgg(figure)
-    for index, (label, evaluation) in enumerate(results):
+    for index, (name, (label, evaluation)) in enumerate(zip(PRETRAINED, results, strict=True)):
+        # A re-evaluation: on a CPU other than the run's its numbers may differ (sb3_fog.reevaluation).
+        again = reevaluation_label(evaluation.metrics(), recorded_metrics(models_dir / name), cpu)
         print(
-            f"{label}: flips {evaluation.flip_percentage:5.1f}% of 48 skills, "
-            f"state coverage {evaluation.state_coverage} cells, mean score {evaluation.mean_score:.2f}"
+            f"{label}: flips {evaluation.flip_percentage:5.1f}% of {len(evaluation.trajectories)} skills, "
+            f"state coverage {evaluation.state_coverage} cells, mean score {evaluation.mean_score:.2f} ({again})"
         )
         axis = figure.add_subplot(1, len(results), index + 1)
-        plot_skill_trajectories(evaluation, LAYOUTS[HALFCHEETAH_ID], title=f"{label}\n{evaluation_summary(evaluation)}", axis=axis)
+        title = f"{label}\n{evaluation_summary(evaluation)}\n{again}"
+        plot_skill_trajectories(evaluation, LAYOUTS[HALFCHEETAH_ID], title=title, axis=axis)
     figure.tight_layout()
     figure.savefig(out, dpi=80)
     print(f"skills plotted to {out}")

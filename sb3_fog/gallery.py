@@ -17,7 +17,8 @@ evaluation env is the run's own (:func:`sb3_fog.experiments.builders.build_eval_
 skills of the page are those of the run's final evaluation. The page has
 
 * a header: the run's name, method, env, env steps and headline metrics (the run's ``metrics.json``,
-  48 skills by default, and those of the page's own skills), and the figure of all its skills;
+  48 skills by default, and those of the page's own skills, re-evaluated on this machine's CPU, with a
+  note of why they differ where they do), and the figure of all its skills;
 * one card per evaluation skill: its animation (an animated GIF rendered by
   :func:`sb3_fog.video.record_skill_video`), its trajectory (x-y, or x over time as in
   :func:`sb3_fog.plotting.plot_skill_trajectories`; the axes are shared by all cards), the score
@@ -70,6 +71,7 @@ from sb3_fog.experiments.registry import METHODS, SKILL_METHODS
 from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, load_run_config
 from sb3_fog.metrics import is_flipped
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories, skill_colors
+from sb3_fog.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
 from sb3_fog.saved_models import load_model
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 from sb3_fog.video import RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
@@ -615,6 +617,7 @@ class PageContent:
     :param seed: the evaluation seed.
     :param discrete: one-hot skills.
     :param skill_space: the skills' space.
+    :param cpu: the CPU the page's skills were rolled out on (``""``: :func:`sb3_fog.reevaluation.cpu_name`).
     """
 
     config: ExperimentConfig
@@ -632,6 +635,7 @@ class PageContent:
     seed: int
     discrete: bool
     skill_space: SkillSpace
+    cpu: str = ""
 
 
 def header_html(content: PageContent) -> str:
@@ -649,12 +653,37 @@ def header_html(content: PageContent) -> str:
         parts.append(f'<p class="description">{esc(config.description)}</p>')
     if content.run_metrics:
         n_run = config.eval.n_skills
-        parts.append(f'<p class="chips-label">final evaluation of the run ({n_run} skills, {METRICS_FILE})</p>')
+        parts.append(
+            f'<p class="chips-label">final evaluation of the run ({n_run} skills, {METRICS_FILE}; '
+            "computed on the machine it trained on)</p>"
+        )
         parts.append(chips_html(content.run_metrics))
-    parts.append(f'<p class="chips-label">this page ({len(content.cards)} skills, seed {content.seed})</p>')
+    cpu = esc(content.cpu or cpu_name())
+    parts.append(f'<p class="chips-label">this page, re-evaluated on {cpu} ({len(content.cards)} skills, seed {content.seed})</p>')
     parts.append(chips_html(content.page_metrics))
+    note = comparison_note(content)
+    if note:
+        parts.append(f'<p class="note" id="reevaluation-note">{esc(note)}</p>')
     parts.append("</header>")
     return "".join(parts)
+
+
+def comparison_note(content: PageContent) -> str | None:
+    """Why the page's metrics differ from the run's, when they do (``None``: no run metrics, or the same).
+
+    With the run's skills and seed the page repeats the run's final evaluation, and on the run's own
+    machine it gives the same numbers; another CPU can round differently (:mod:`sb3_fog.reevaluation`).
+    With other skills or another seed it is another measurement.
+    """
+    if not content.run_metrics:
+        return None
+    if len(content.cards) != content.config.eval.n_skills or content.seed != eval_seed(content.config):
+        return ("The page's skills are not those of the run's final evaluation (another number of skills or "
+                "another seed), so its metrics measure other rollouts.")
+    if not differs(content.page_metrics, content.run_metrics):
+        return None
+    return (f"The page repeats the run's final evaluation (same skills and reset seeds) and its metrics differ: "
+            f"{WHY_THEY_DIFFER} (docs/evaluation.md, \"Re-evaluating a saved model\").")
 
 
 def page_html(content: PageContent) -> str:

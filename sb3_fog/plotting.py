@@ -80,7 +80,7 @@ def evaluation_summary(evaluation: SkillEvaluation) -> str:
     """A one-line summary of an evaluation: skills, coverage, flips and region share (when known)."""
     parts = [f"{len(evaluation.trajectories)} skills, coverage {evaluation.state_coverage} cells"]
     if evaluation.flip_percentage is not None:
-        parts.append(f"flipped {evaluation.flip_percentage:.0f}%")
+        parts.append(f"flipped {evaluation.flip_percentage:.1f}%")
     if evaluation.region_share is not None:
         parts.append(f"in region {evaluation.region_share:.0%}")
     return ", ".join(parts)

@@ -15,9 +15,10 @@ deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to 
 * ``metrics.json``: ``{"metrics": {...}, "settings": {...}}``; the metrics are those of
   :class:`sb3_fog.SkillEvaluation` (state coverage; flip percentage where the body has a pitch;
   region share and safe state coverage with ``--region``; mean score; mean episode length);
-* ``skills.png``: :func:`sb3_fog.plotting.plot_skill_trajectories`;
+* ``skills.png``: :func:`sb3_fog.plotting.plot_skill_trajectories`, titled with the method, env
+  steps, env, coverage, flips and the CPU it ran on (:func:`figure_title`);
 * ``skills.mp4`` (or ``.gif``): the first ``--video-skills`` evaluation rollouts side by side
-  (:func:`sb3_fog.video.record_skill_video`); skipped, with a message, for envs that cannot render
+  (:func:`sb3_fog.video.record_skill_video`), each tile labelled ``skill i``; skipped, with a message, for envs that cannot render
   ``rgb_array`` frames (the point env). ``metrics.json`` is written before it: a GL backend that
   cannot start (``RenderingBackendError``, one line on stderr, exit status 1) leaves the metrics.
 
@@ -47,7 +48,8 @@ from sb3_fog.envs.rendering import make_env
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.fr_sac import FRSAC
-from sb3_fog.plotting import plot_skill_trajectories
+from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
+from sb3_fog.reevaluation import cpu_name
 from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS, named_region
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
@@ -212,7 +214,8 @@ def evaluate_saved_model(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {"figure": "skills.png"}
-    plot_skill_trajectories(evaluation, layout, path=out / files["figure"], title=f"{Path(model_path).stem} on {env_id}")
+    cpu = cpu_name()
+    plot_skill_trajectories(evaluation, layout, path=out / files["figure"], title=figure_title(model, env_id, evaluation, cpu))
     report = {
         "metrics": evaluation.metrics(),
         "settings": {
@@ -226,6 +229,8 @@ def evaluate_saved_model(
             "max_episode_steps": max_episode_steps,
             "seed": seed,
             "state_normalization": None if statistics is None else "normalised (fixed statistics)",
+            # another CPU can round differently and end a skill or two otherwise (sb3_fog.reevaluation)
+            "cpu": cpu,
         },
         "files": files,
     }
@@ -240,6 +245,24 @@ def evaluate_saved_model(
     finally:
         env.close()
     return report
+
+
+def figure_title(model: BaseAlgorithm, env_id: str, evaluation: SkillEvaluation, cpu: str) -> str:
+    """The title of ``skills.png``: method, env steps and env; skills, coverage and flips; the CPU.
+
+    Three lines, e.g. ``FoG, 3,200,000 steps, sb3_fog/HalfCheetah-v0`` / ``48 skills, coverage 66
+    cells, flipped 12.5%`` / ``evaluated on AMD EPYC`` (as the demo's panels say method, steps and
+    metrics; the CPU because another one can round differently, :mod:`sb3_fog.reevaluation`).
+
+    :param model: the evaluated model (its class names the method: METRA+ loads as FoG).
+    :param env_id: the env it was evaluated on.
+    :param evaluation: the evaluation drawn.
+    :param cpu: the CPU it ran on (:func:`sb3_fog.reevaluation.cpu_name`).
+    """
+    return (
+        f"{type(model).__name__}, {int(model.num_timesteps):,} steps, {env_id}\n"
+        f"{evaluation_summary(evaluation)}\nevaluated on {cpu}"
+    )
 
 
 def _write_report(out: Path, report: dict[str, Any]) -> None:
@@ -257,9 +280,11 @@ def _write_video(
             video_format = "gif"
     # The first n evaluation rollouts, with the same skills and reset seeds.
     skills = np.stack([trajectory.skill for trajectory in evaluation.trajectories[:n]])
+    # each tile named by its rollout's index: the order of metrics.json's per_trajectory lists
+    labels = [f"skill {index}" for index in range(len(skills))]
     try:
         return record_skill_video(
-            model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n,
+            model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n, labels=labels,
             skill_space=env.get_wrapper_attr("skill_space"), seed=seed,
             state_normalization=state_normalization_of(env),  # the states the evaluation fed the policy
         )

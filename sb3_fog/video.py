@@ -4,7 +4,8 @@ Each skill gets its own render env, and all of them step in lockstep: frame ``t`
 a grid of frame ``t`` of every skill (up to 2 columns: 4 skills make a 2 x 2 grid), so the skills
 can be compared at a glance and only one frame per skill is held in memory. A skill whose episode
 ends early holds its last frame. A bar above each tile has the skill's colour in
-:func:`sb3_fog.plotting.plot_skill_trajectories`. Episode ``i`` is reset with seed ``seed + i``
+:func:`sb3_fog.plotting.plot_skill_trajectories`; with ``labels`` each tile also carries a text
+in its corner (``sb3-fog eval`` writes ``skill i``, the rollout's index in its ``metrics.json``). Episode ``i`` is reset with seed ``seed + i``
 as in :func:`sb3_fog.evaluate_skills`, so with the same seed and skills (the first ``k``
 evaluation skills) the video shows the first ``k`` evaluated rollouts.
 
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -155,8 +156,23 @@ def _frame(env: gym.Env) -> np.ndarray:
     return np.ascontiguousarray(frame[:, :, :3], dtype=np.uint8)
 
 
-def _grid(tiles: list[np.ndarray], colors: np.ndarray) -> np.ndarray:
-    """Tiles (with a colour bar on top) in rows of up to 2, padded to multiples of 16 pixels."""
+def _label_tile(tile: np.ndarray, text: str) -> np.ndarray:
+    """``tile`` with ``text`` in its top-left corner, white on a dark box (legible on any floor)."""
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(tile)
+    draw = ImageDraw.Draw(image)
+    _, _, right, bottom = draw.textbbox((3, 2), text)
+    draw.rectangle((0, 0, min(right + 3, tile.shape[1] - 1), bottom + 2), fill=(0, 0, 0))
+    draw.text((3, 2), text, fill=(255, 255, 255))
+    return np.asarray(image)
+
+
+def _grid(tiles: list[np.ndarray], colors: np.ndarray, labels: Sequence[str] | None = None) -> np.ndarray:
+    """Tiles (with a colour bar on top, and a label in the corner) in rows of up to 2, padded to
+    multiples of 16 pixels."""
+    if labels is not None:
+        tiles = [_label_tile(tile, label) for tile, label in zip(tiles, labels, strict=True)]
     height, width = tiles[0].shape[:2]
     columns = min(_MAX_COLUMNS, len(tiles))
     rows = -(-len(tiles) // columns)
@@ -198,6 +214,7 @@ def record_skill_video(
     seed: int = 0,
     frame_every: int = 1,
     state_normalization: StateStatistics | None | str = "model",
+    labels: Sequence[str] | None = None,
 ) -> Path:
     """Roll out the first ``max_skills`` skills in lockstep and write them side by side to ``path``.
 
@@ -226,6 +243,8 @@ def record_skill_video(
         (``model.state_normalization``, saved by FoG / METRA; none for other models), ``None`` means
         raw states. Without them a model trained on normalised states sees raw ones and does
         something else than in its evaluation.
+    :param labels: a text per recorded skill, drawn in the corner of its tile (e.g. ``"skill 3"``, so
+        that a tile can be told from the others and found in ``metrics.json``); ``None``: no text.
     :return: the path written.
     :raises RenderingUnavailable: when the env cannot render ``rgb_array`` frames.
     :raises RenderingBackendError: when MuJoCo's GL backend (``MUJOCO_GL``) is bogus, missing or cannot start.
@@ -242,6 +261,10 @@ def record_skill_video(
     if len(skills) == 0:
         raise ValueError("no skills to record")
     skills = np.stack([skill_space.validate(skill) for skill in skills])
+    if labels is not None:
+        labels = [str(label) for label in labels][: len(skills)]
+        if len(labels) != len(skills):
+            raise ValueError(f"need a label per recorded skill ({len(skills)}), got {len(labels)}")
     if isinstance(state_normalization, str):
         if state_normalization != "model":
             raise ValueError(f"state_normalization must be 'model', None or StateStatistics, got {state_normalization!r}")
@@ -265,7 +288,7 @@ def record_skill_video(
         colors = skill_colors(skills, discrete=isinstance(skill_space, DiscreteSkills))
         path.parent.mkdir(parents=True, exist_ok=True)
         writer = _open_writer(path, fps)
-        writer.append_data(_grid(tiles, colors))
+        writer.append_data(_grid(tiles, colors, labels))
         running = [True] * len(envs)
         step = 0
         action_rng = np.random.default_rng(seed)
@@ -284,7 +307,7 @@ def record_skill_video(
                 if keep or not running[index]:  # render only the frames that are written (or held)
                     tiles[index] = _frame(env)
             if keep or not any(running):
-                writer.append_data(_grid(tiles, colors))
+                writer.append_data(_grid(tiles, colors, labels))
     except BaseException:
         if writer is not None:  # leave no half-written video behind
             writer.close()

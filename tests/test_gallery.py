@@ -211,3 +211,27 @@ def test_the_pages_load_in_headless_chromium(cheetah_page, point_page):
             assert problems == [] and cards == n_cards and curves > 0
             assert len(widths) >= 2 * n_cards and min(widths) > 0  # every image decoded
         browser.close()
+
+
+def test_the_page_labels_its_metrics_as_a_reevaluation_and_says_why_they_differ(point_run, tmp_path):
+    import html
+    import json
+
+    from sb3_fog.reevaluation import cpu_name
+
+    run = tmp_path / "run"
+    shutil.copytree(point_run, run)
+
+    def page(name: str, *extra: str) -> str:
+        assert main(["gallery", str(run / "model.zip"), "--out", str(tmp_path / name), *extra]) == 0
+        return (tmp_path / name / "index.html").read_text(encoding="utf-8")
+
+    same = page("same")
+    assert f"this page, re-evaluated on {html.escape(cpu_name())}" in same
+    assert "computed on the machine it trained on" in same
+    assert 'id="reevaluation-note"' not in same  # the machine the run trained on: its own numbers again
+    assert "not those of the run&#x27;s final evaluation" in page("other_seed", "--seed", "12345")
+    report = json.loads((run / "metrics.json").read_text())
+    report["metrics"]["state_coverage"] += 5  # as another CPU's rounding could have it
+    (run / "metrics.json").write_text(json.dumps(report))
+    assert "floating point rounds differently on another CPU" in page("changed")

@@ -99,3 +99,50 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
     tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), algorithm=METRA).save(tmp_path / "metra.zip")
     assert detect_algorithm(tmp_path / "metra.zip") == "metra"
     assert type(load_model(tmp_path / "metra.zip")) is METRA
+
+
+def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp_path, monkeypatch):
+    """As the demo's panels do: not just "model on ENV"."""
+    from sb3_fog import saved_models
+    from sb3_fog.reevaluation import cpu_name
+
+    titles = []
+    plot = saved_models.plot_skill_trajectories
+    monkeypatch.setattr(saved_models, "plot_skill_trajectories", lambda *args, **kwargs: titles.append(kwargs["title"]) or plot(*args, **kwargs))
+    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "0",
+          "--max-episode-steps", "10", "--out", str(tmp_path)])
+    report = json.loads((tmp_path / "metrics.json").read_text())
+    method, metrics, machine = titles[0].splitlines()
+    assert method == "FoG, 160 steps, sb3_fog/HalfCheetah-v0"
+    coverage, flips = int(report["metrics"]["state_coverage"]), report["metrics"]["flip_percentage"]
+    assert metrics == f"4 skills, coverage {coverage} cells, flipped {flips:.1f}%"
+    assert machine == f"evaluated on {cpu_name()}" and report["settings"]["cpu"] == cpu_name()
+
+
+def test_the_video_labels_each_skill(cheetah_model, tmp_path, monkeypatch):
+    from sb3_fog import saved_models
+    from sb3_fog.video import record_skill_video
+
+    calls = []
+    monkeypatch.setattr(saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs))
+    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "3", "--video-skills", "2",
+          "--video-format", "gif", "--max-episode-steps", "4", "--out", str(tmp_path)])
+    assert calls[0]["labels"] == ["skill 0", "skill 1"] and (tmp_path / "skills.gif").is_file()
+
+
+def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
+    from sb3_fog.skills import make_skill_space
+    from sb3_fog.video import _grid, record_skill_video
+
+    tiles = [np.full((40, 64, 3), 120, dtype=np.uint8) for _ in range(2)]
+    colors = np.array([[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
+    plain, labelled = _grid(tiles, colors), _grid(tiles, colors, ["skill 0", "skill 1"])
+    assert plain.shape == labelled.shape
+    rows, columns = np.nonzero((plain != labelled).any(axis=2))
+    assert rows.min() >= 4 and rows.max() < 4 + 20  # below the 4-pixel colour bar, in the top rows of the tile
+    assert {column < 64 for column in columns} == {True, False}  # both tiles carry one
+    corner = labelled[4:16, 0:40]
+    assert (corner > 200).all(axis=2).any() and (corner == 0).all(axis=2).any()  # light text on a dark box
+    with pytest.raises(ValueError, match="a label per recorded skill"):
+        record_skill_video(None, "sb3_fog/HalfCheetah-v0", np.eye(4, dtype=np.float32)[:2], "x.gif", labels=["one"],
+                           skill_space=make_skill_space(4))
