@@ -5,7 +5,7 @@
 # cosine variant), scored every N = 2 states with alpha = 0 (appendix B.3), phi trained on the
 # re-weighted objective (FoG's default weighted_phi_objective), the warm-up collected with the initial
 # policy (METRA's; sample_policy_at_warmup); 4-D continuous skills (paper's appendix table); METRA's
-# hyperparameters (DESIGN.md section 2).
+# hyperparameters (docs/methods.md, "Where the configs' settings come from").
 #
 # Profiles (pick one: the base has no budget):
 #   paper  9,000 epochs x 8 trajectories x 200 steps = 14.4M env steps, 2 x 1024 networks.

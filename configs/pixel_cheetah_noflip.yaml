@@ -75,4 +75,4 @@ profiles:
     eval.n_skills: 8
     eval.with_score: false
     checkpoint_every: 1600
-    torch_threads: 2       # CNN batches run faster with 2 threads here (DESIGN.md section 4)
+    torch_threads: 2       # for the CNN batches, as the pixel timings ran (docs/methods.md, "Where the configs' settings come from")

@@ -3,7 +3,8 @@
 # the right of the scene" (sweeps/kitchen_intentions.yaml runs all three). CLIP ViT-L-14.
 # THE PAPER GIVES ONLY THE DESIRABLE TEXTS: the undesirable ones below are ours. The paper gives no
 # Kitchen budget or skill space either: METRA's Kitchen settings are used (24 discrete skills,
-# 50-step episodes, buffer 100,000, DESIGN.md section 2) and 2,000 epochs, an assumption.
+# 50-step episodes, buffer 100,000; docs/methods.md, "Where the configs' settings come from") and
+# 2,000 epochs, an assumption.
 # alpha = 0, N = 2. Evaluation: task coverage (how many of the 7 tasks any skill achieves) and the
 # end effector's x-y trajectories (skills.png).
 #

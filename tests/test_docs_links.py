@@ -80,3 +80,32 @@ def test_the_demo_output_stays_ignored_in_the_folder_it_runs_from():
     result = subprocess.run(["git", "check-ignore", "--no-index", "halfcheetah_skills.png", "demo_skills.png"],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.stdout.split() == ["halfcheetah_skills.png", "demo_skills.png"]
+
+
+#: A file name a config's comment cites: a path, or a bare document name such as RESULTS.md.
+CITED = re.compile(r"(?<![\w./-])((?:\.\./|[\w-]+/)*[\w.-]+\.(?:md|py|yaml))\b")
+#: The repository's top-level folders: a cited path that starts with one is a path from the root.
+TOP_LEVEL = ("benchmarks/", "configs/", "docs/", "models/", "notebooks/", "sb3_fog/", "tests/")
+
+
+def test_configs_cite_only_files_the_repository_has(tracked):
+    """A config's comments point readers at files (docs, results, code): each must be in the repository,
+    not in notes outside it (three configs cited a DESIGN.md that no clone has)."""
+    names = {Path(name).name for name in tracked}
+    missing = []
+    for config in sorted((ROOT / "configs").glob("**/*.yaml")):
+        comments = "\n".join(line.split("#", 1)[1] for line in config.read_text(encoding="utf-8").splitlines() if "#" in line)
+        for cited in CITED.findall(comments):
+            if cited.startswith(TOP_LEVEL):
+                found = cited in tracked
+            elif cited.startswith("../"):
+                found = repository_path(config, cited) in tracked
+            elif cited.startswith("sweeps/"):
+                found = f"configs/{cited}" in tracked  # the configs' own short form
+            elif "/" not in cited and cited.endswith(".md"):
+                found = cited in names  # "RESULTS.md", short for benchmarks/RESULTS.md
+            else:
+                continue  # a file a run writes (config.yaml, runs/...)
+            if not found:
+                missing.append(f"{config.relative_to(ROOT)}: {cited}")
+    assert not missing, f"configs cite files the repository does not have: {missing}"
