@@ -3,6 +3,7 @@
 #   ./run.sh demo [args]    set up, then the short demo on the embedded point env
 #   ./run.sh test [args]    set up, then the test suite
 #   ./run.sh benchmarks     set up, then the benchmarks (writes benchmarks/results/)
+#   ./run.sh notebooks [args]  set up with the notebooks extra (JupyterLab), then jupyter lab notebooks/
 #   ./run.sh setup          only set up
 # Needs only python3 (3.10+). PYTHON and VENV override the interpreter and the venv folder.
 set -euo pipefail
@@ -15,19 +16,29 @@ install_inputs_hash() {
     cat setup.cfg constraints.txt pyproject.toml | "$PYTHON" -c 'import hashlib, sys; print(hashlib.sha256(sys.stdin.buffer.read()).hexdigest())'
 }
 
+# setup [EXTRAS]: install the project with its extras (default: dev) unless the venv already has them.
+# The stamp holds the inputs' hash and, on its second line, the extras installed with it (a stamp of
+# one line: dev): a later job that needs no more extras (./run.sh test after ./run.sh notebooks)
+# installs nothing, and an install keeps the extras the venv had.
 setup() {
-    local stamp="$VENV/.sb3_fog-install-stamp" wanted
+    local stamp="$VENV/.sb3_fog-install-stamp" wanted extras="" needed=${1:-dev} had extra missing=0
     wanted=$(install_inputs_hash)
-    if [ -x "$VENV/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$wanted" ] \
+    had=$(sed -n 2p "$stamp" 2>/dev/null || true)
+    [ -f "$stamp" ] && had=${had:-dev}
+    for extra in ${had//,/ } ${needed//,/ }; do  # what the venv has, then what this job needs, once each
+        case ",$extras," in *",$extra,"*) ;; *) extras=${extras:+$extras,}$extra ;; esac
+        case ",$had," in *",$extra,"*) ;; *) missing=1 ;; esac
+    done
+    if [ "$missing" = 0 ] && [ -x "$VENV/bin/python" ] && [ "$(head -n 1 "$stamp" 2>/dev/null)" = "$wanted" ] \
         && "$VENV/bin/python" -c 'import sb3_fog' 2>/dev/null; then
         echo "run.sh: $VENV is up to date with setup.cfg and constraints.txt; no install (delete $stamp to force one)"
         return 0
     fi
     [ -x "$VENV/bin/python" ] || { echo "run.sh: creating $VENV"; "$PYTHON" -m venv "$VENV"; }
-    echo "run.sh: installing the project into $VENV (pip, pinned by constraints.txt; the first time takes minutes)"
+    echo "run.sh: installing the project with [$extras] into $VENV (pip, pinned by constraints.txt; the first time takes minutes)"
     rm -f "$stamp"
-    "$VENV/bin/python" -m pip install -q -c constraints.txt -e ".[dev]"
-    echo "$wanted" > "$stamp"
+    "$VENV/bin/python" -m pip install -q -c constraints.txt -e ".[$extras]"
+    printf '%s\n%s\n' "$wanted" "$extras" > "$stamp"
 }
 
 # The Debian package the judge kit's browser test needs (Chromium: the questionnaire is clicked in
@@ -53,9 +64,13 @@ case "$job" in
     setup) setup ;;
     demo) setup && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/python" -m sb3_fog.demo "$@" ;;
     test) setup && test_system_packages && "$VENV/bin/python" -m pytest -n 2 -q "$@" ;;
+    notebooks)
+        # JupyterLab from the notebooks extra; the kernel is this venv's python (ipykernel, dev extra).
+        # In a notebook, SB3_FOG_NOTEBOOK_TINY=1 picks the test suite's tiny budgets.
+        setup dev,notebooks && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/jupyter" lab notebooks/ "$@" ;;
     benchmarks)
         setup
         "$VENV/bin/python" benchmarks/learning_point.py
         "$VENV/bin/python" benchmarks/throughput.py ;;
-    *) sed -n '2,8p' "$0"; exit 2 ;;
+    *) sed -n '2,9p' "$0"; exit 2 ;;
 esac

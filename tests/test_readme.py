@@ -135,3 +135,12 @@ def test_the_shell_blocks_name_what_exists():
             # a path the reader does not make: a config, a committed model; run folders are made by training
             if re.match(r"^(configs|models)/", word) and "*" not in word:
                 assert (ROOT / word).exists(), f"{word} in {' '.join(words)}"
+
+
+def test_the_notebooks_section_says_how_to_open_and_run_them():
+    """The venv has no Jupyter of its own: the README names the command that installs it, and the tiny budget."""
+    text = sections()["Notebooks"]
+    assert "./run.sh notebooks" in text and '".[notebooks]"' in text
+    assert "SB3_FOG_NOTEBOOK_TINY=1" in text and "jupyter nbconvert --to notebook --execute" in text
+    jobs = re.findall(r"^    ([a-z]+)\)", (ROOT / "run.sh").read_text(), flags=re.M)
+    assert "notebooks" in jobs

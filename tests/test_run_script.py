@@ -59,3 +59,60 @@ def test_a_failed_install_leaves_no_stamp(project):
     env = {**os.environ, "VENV": str(project / "venv"), "PYTHON": sys.executable}
     result = subprocess.run(["bash", "run.sh", "setup"], cwd=project, env=env, capture_output=True, text=True)
     assert result.returncode != 0 and not (project / "venv" / ".sb3_fog-install-stamp").exists()
+
+
+FAKE_PYTHON_WITH_ARGS = """#!/bin/sh
+# Stands in for the venv's python: logs what pip is asked to install, imports succeed.
+if [ "$1" = "-m" ] && [ "$2" = "pip" ]; then echo "$@" >> "{log}"; fi
+exit 0
+"""
+FAKE_JUPYTER = """#!/bin/sh
+echo "$@" > "{log}"
+"""
+
+
+@pytest.fixture
+def notebook_project(project: Path) -> Path:
+    bin_dir = project / "venv" / "bin"
+    (bin_dir / "python").write_text(FAKE_PYTHON_WITH_ARGS.format(log=project / "pip.log"))
+    (bin_dir / "jupyter").write_text(FAKE_JUPYTER.format(log=project / "jupyter.log"))
+    (bin_dir / "jupyter").chmod(0o755)
+    return project
+
+
+def run_job(project: Path, *job: str) -> str:
+    env = {**os.environ, "VENV": str(project / "venv"), "PYTHON": sys.executable}
+    return subprocess.run(["bash", "run.sh", *job], cwd=project, env=env, capture_output=True, text=True, check=True).stdout
+
+
+def pip_installs(project: Path) -> list[str]:
+    log = project / "pip.log"
+    return [line.split()[-1] for line in log.read_text().splitlines()] if log.exists() else []
+
+
+def test_notebooks_installs_the_extra_then_opens_jupyterlab(notebook_project):
+    run_job(notebook_project, "notebooks", "--no-browser")
+    assert pip_installs(notebook_project) == [".[dev,notebooks]"]
+    assert (notebook_project / "jupyter.log").read_text().split() == ["lab", "notebooks/", "--no-browser"]
+    # the venv has every extra the other jobs need: no second install
+    assert "up to date" in run_job(notebook_project, "setup") and len(pip_installs(notebook_project)) == 1
+    assert "up to date" in run_job(notebook_project, "notebooks") and len(pip_installs(notebook_project)) == 1
+
+
+def test_notebooks_after_a_dev_install_adds_the_extra(notebook_project):
+    run_job(notebook_project, "setup")
+    stamp = notebook_project / "venv" / ".sb3_fog-install-stamp"
+    stamp.write_text(stamp.read_text().splitlines()[0] + "\n")  # a stamp of before the extras line: dev
+    assert "up to date" in run_job(notebook_project, "setup")
+    run_job(notebook_project, "notebooks")
+    assert pip_installs(notebook_project) == [".[dev]", ".[dev,notebooks]"]
+
+
+def test_the_notebooks_extra_brings_jupyter():
+    import configparser
+
+    setup = configparser.ConfigParser()
+    setup.read(ROOT / "setup.cfg")
+    extra = setup["options.extras_require"]["notebooks"].split()
+    assert any(requirement.startswith("jupyterlab") for requirement in extra)
+    assert any(requirement.startswith("ipykernel") for requirement in extra)
