@@ -5,8 +5,8 @@ An LLM-written score runs in a confined worker process (``sb3_fog.llm.SandboxedS
 
 1. the time of one ``score(states)`` call through the worker, for batches of 1 (``FoGWrapper``
    scores each env's state as it is reached) and 8 (``VecStateScoring`` over 8 envs), beside the
-   same function called in this process (``StateScore``); HalfCheetah-shaped 18-D states and the
-   paper's function ``abs(state[2]) <= 1.57``;
+   same function called in this process (``StateScore``); HalfCheetah-shaped 18-D states, the
+   paper's function ``abs(state[2]) <= 1.57`` (flags) and a graded one (a float per state);
 2. a FoG epoch on state HalfCheetah as the cpu profile of ``configs/halfcheetah_noflip.yaml`` runs
    it: 8 envs x 200 steps = 1,600 env steps, then 50 gradient steps, 2 x 256 networks, one torch
    thread, the score on every 2nd state (``score_every: 2``); with the score inside each env
@@ -43,6 +43,8 @@ from sb3_fog.wrappers import VecStateScoring
 
 RESULTS = Path(__file__).parent / "results" / "llm_score_worker.json"
 SOURCE = "def score(state):\n    return abs(state[2]) <= 1.57\n"
+#: a graded score (a float per state), whose values the worker reads by another path than flags
+GRADED = "import numpy as np\n\ndef score(state):\n    return float(np.clip(0.5 + 0.5 * np.cos(state[2]), 0.0, 1.0))\n"
 N_ENVS, EPISODE, GRADIENT_STEPS, SCORE_EVERY = 8, 200, 50, 2
 EPOCH_STEPS = N_ENVS * EPISODE
 
@@ -50,6 +52,11 @@ EPOCH_STEPS = N_ENVS * EPISODE
 def front_tip_upright(state: np.ndarray) -> bool:
     """The same function as ``SOURCE``, for the in-process score."""
     return abs(state[2]) <= 1.57
+
+
+def graded_upright(state: np.ndarray) -> float:
+    """The same function as ``GRADED``, for the in-process score."""
+    return float(np.clip(0.5 + 0.5 * np.cos(state[2]), 0.0, 1.0))
 
 
 def call_microseconds(score: Score, states: np.ndarray, calls: int, gap_s: float) -> float:
@@ -121,7 +128,9 @@ def main() -> None:
     in_process = StateScore(front_tip_upright, alpha=0.0)
     sandbox = worker.start()
     load_before = os.getloadavg()
-    scores: dict[str, Score] = {"worker": worker, "in_process": in_process}
+    graded = SandboxedScore(GRADED, name="graded_upright")
+    scores: dict[str, Score] = {"worker": worker, "in_process": in_process,
+                                "worker_graded": graded, "in_process_graded": StateScore(graded_upright)}  # fmt: skip
     calls = {str(batch): per_call(scores, batch, args.calls, args.rounds, 0.0) for batch in (1, 8)}
     # 1 ms of other work before each call: about a FoG env step's time between two scores
     cold = {str(batch): per_call(scores, batch, args.calls // 4, args.rounds, 1e-3) for batch in (1, 8)}
@@ -143,6 +152,7 @@ def main() -> None:
         "torch_threads": 1,
         "date": time.strftime("%Y-%m-%d"),
         "function": SOURCE,
+        "graded_function": GRADED,
         "state_dim": 18,
         "sandbox_layers": sandbox.applied,
         "per_call_us_back_to_back": calls,
@@ -154,6 +164,7 @@ def main() -> None:
         "meets_target": {key: value <= 0.05 for key, value in shares.items() if key.endswith("worker_over_in_process")},
     }
     worker.close()
+    graded.close()
     RESULTS.parent.mkdir(exist_ok=True)
     RESULTS.write_text(json.dumps(report, indent=2) + "\n")
     print(json.dumps({"epoch_overheads": shares, "cpu": report["cpu"]}, indent=2))

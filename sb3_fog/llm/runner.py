@@ -135,6 +135,8 @@ def _number(value: Any, numpy: ModuleType) -> tuple[float, int] | None:
         return float(bool(value)), 1
     if isinstance(value, (int, numpy.integer)) and value in (0, 1):
         return float(value), 1
+    if isinstance(value, float):  # a Python float or numpy.float64 (a float subclass): the common graded score
+        return float(value), 0
     if isinstance(value, (str, bytes)) or numpy.ndim(value) != 0:
         return None
     try:
