@@ -2,7 +2,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from sb3_fog.scores import ScoreError, StateScore, point_north
+from sb3_fog.scores import (
+    NoisyScore,
+    ScoreError,
+    StateScore,
+    ant_north,
+    halfcheetah_front_tip_upright,
+    halfcheetah_not_flipped,
+    halfcheetah_run_minus_flip,
+    point_north,
+)
 from sb3_fog.wrappers import StateScoring
 
 
@@ -75,7 +84,76 @@ def test_score_key_scores_an_info_entry_instead_of_the_observation():
     env.unwrapped.set_state(np.r_[30.0, env.unwrapped.data.qpos[1:]], env.unwrapped.data.qvel)  # onto the orange floor
     _, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
     assert info["frames"].shape == (64, 64, 6) and info["score"] == pytest.approx(0.3)
-    missing = StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(), score_key="frames")
+    missing = StateScoring(gym.make("sb3_fog/PointNav-v0"), StateScore(lambda frames: 1.0), score_key="frames")
     missing.reset(seed=0)
     with pytest.raises(KeyError, match="scores info\\['frames'\\]"):
         missing.step(np.zeros(2, dtype=np.float32))
+
+
+def upside_down_step(env, pitch_dim_in_qpos=2):
+    """Reset, set the cheetah upside down (pitch pi, the rest as at the start) and step once: the info."""
+    env.reset(seed=0)
+    cheetah = env.unwrapped
+    qpos = cheetah.init_qpos.copy()
+    qpos[pitch_dim_in_qpos] = np.pi
+    cheetah.set_state(qpos, cheetah.init_qvel.copy())
+    return env.step(np.zeros(6, dtype=np.float32))
+
+
+@pytest.mark.parametrize("make_score", [halfcheetah_front_tip_upright, halfcheetah_not_flipped])
+def test_halfcheetah_scores_read_the_pitch_where_gymnasiums_halfcheetah_keeps_it(make_score):
+    # HalfCheetah-v5 leaves x out of the observation: the pitch is obs[1], and obs[2] a joint angle (~0),
+    # which read as the pitch would call an upside-down cheetah upright (score 1).
+    env = StateScoring(gym.make("HalfCheetah-v5"), make_score(alpha=0.0))
+    obs, _, _, _, info = upside_down_step(env)
+    assert obs.shape == (17,) and abs(obs[1]) > 3.0 and abs(obs[2]) < 0.5
+    assert info["score"] == 0.0
+    assert env.score.coordinates.indices["pitch"] == 1 and "exclude_current_positions" in env.score.coordinates.layout
+    # with x in the observation (sb3_fog/HalfCheetah-v0, or the kwarg) it reads obs[2], the score unchanged
+    for kept in (gym.make("sb3_fog/HalfCheetah-v0"), gym.make("HalfCheetah-v5", exclude_current_positions_from_observation=False)):
+        kept_env = StateScoring(kept, make_score(alpha=0.0))
+        assert upside_down_step(kept_env)[4]["score"] == 0.0 and kept_env.score.coordinates.indices["pitch"] == 2
+
+
+def test_metra_plus_score_reads_the_x_velocity_where_gymnasiums_halfcheetah_keeps_it():
+    env = StateScoring(gym.make("HalfCheetah-v5"), halfcheetah_run_minus_flip())
+    env.reset(seed=0)
+    cheetah = env.unwrapped
+    qvel = cheetah.init_qvel.copy()
+    qvel[0] = 20.0  # running fast, upright: (1 - 0 + 1) / 2
+    cheetah.set_state(cheetah.init_qpos.copy(), qvel)
+    obs, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert abs(obs[8]) > 10.0 and info["score"] == pytest.approx(1.0)
+
+
+def test_ready_scores_refuse_an_env_without_their_coordinates_or_of_unknown_layout():
+    with pytest.raises(ValueError, match=r"'ant_north' reads the y.*Ant-v5.*exclude_current_positions_from_observation"):
+        StateScoring(gym.make("Ant-v5"), ant_north())
+    with pytest.raises(ValueError, match=r"'halfcheetah_not_flipped' reads the pitch.*Hopper-v5.*unknown.*pitch_dim="):
+        StateScoring(gym.make("Hopper-v5"), halfcheetah_not_flipped())
+    # a wrapper that reshapes the observation hides where the pitch went
+    with pytest.raises(ValueError, match="HalfCheetah-v5.*unknown"):
+        StateScoring(gym.wrappers.FlattenObservation(gym.wrappers.FrameStackObservation(gym.make("HalfCheetah-v5"), 2)),
+                     halfcheetah_not_flipped())
+    with pytest.raises(ValueError, match=r"'point_north' reads the y.*PointNav-v0.*unknown"):
+        StateScoring(gym.make("sb3_fog/PointNav-v0"), point_north(), score_key="frames")  # frames hold no y
+    with pytest.raises(ValueError, match=r"'halfcheetah_run_minus_flip' reads the x_velocity and the pitch.*PointNav-v0"):
+        StateScoring(point(), halfcheetah_run_minus_flip())
+    # wrapped in noise, a ready score is adapted and checked all the same
+    with pytest.raises(ValueError, match="'ant_north' reads the y"):
+        StateScoring(gym.make("Ant-v5"), NoisyScore(ant_north(), flip_probability=0.1))
+    noisy = StateScoring(gym.make("HalfCheetah-v5"), NoisyScore(halfcheetah_not_flipped(), flip_probability=0.0))
+    assert upside_down_step(noisy)[4]["score"] == 0.0
+
+
+def test_a_ready_score_reads_the_true_state_of_a_pixel_env_where_its_layout_says():
+    from sb3_fog.envs.coordinates import state_coordinates_of
+
+    coordinates = state_coordinates_of(gym.make("sb3_fog/PixelCheetah-v0"), score_key="true_state")  # [x, z, pitch]
+    assert coordinates.indices == {"x": 0, "pitch": 2}
+    score = halfcheetah_not_flipped()
+    assert score.for_coordinates(coordinates) is score  # the same indices: the score itself
+    with pytest.raises(ValueError, match="reads the x_velocity"):
+        halfcheetah_run_minus_flip().for_coordinates(coordinates)
+    # the frames env's observation is the cheetah's whole state, HalfCheetah-v0's layout
+    assert state_coordinates_of(gym.make("sb3_fog/HalfCheetahFrames-v0")).indices == {"x": 0, "pitch": 2, "x_velocity": 9}

@@ -4,7 +4,7 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_fog import FoGWrapper
-from sb3_fog.scores import StateScore
+from sb3_fog.scores import StateScore, ant_north, halfcheetah_not_flipped
 from sb3_fog.wrappers import VecStateScoring
 
 
@@ -62,3 +62,18 @@ def test_score_key_names_the_scored_info_entry():
     venv.reset()
     with pytest.raises(KeyError, match="info\\['frames'\\].*puts 'frames' in info"):
         venv.step(np.zeros((1, 2), dtype=np.float32))
+
+
+def test_a_ready_score_reads_the_envs_layout_or_refuses_it():
+    # Gymnasium's HalfCheetah-v5 keeps no x: the pitch is obs[1] of info["state"]; Ant-v5 keeps no y at all.
+    cheetahs = DummyVecEnv([lambda: FoGWrapper(gym.make("HalfCheetah-v5"), intrinsic_reward=False)] * 2)
+    venv = VecStateScoring(cheetahs, halfcheetah_not_flipped())
+    assert venv.score.coordinates.indices["pitch"] == 1
+    venv.reset()
+    for env in cheetahs.envs:
+        qpos = env.unwrapped.init_qpos.copy()
+        qpos[2] = np.pi  # upside down
+        env.unwrapped.set_state(qpos, env.unwrapped.init_qvel.copy())
+    assert [info["score"] for info in venv.step(np.zeros((2, 6), dtype=np.float32))[3]] == [0.0, 0.0]
+    with pytest.raises(ValueError, match="'ant_north' reads the y.*Ant-v5"):
+        VecStateScoring(DummyVecEnv([lambda: FoGWrapper(gym.make("Ant-v5"), intrinsic_reward=False)]), ant_north())

@@ -5,6 +5,7 @@ from sb3_fog.scores.clip import CLIPScore, CLIPWeightsError, load_clip
 from sb3_fog.scores.floor_colour import FloorColourScore, pixel_cheetah_left_floor, pixel_cheetah_right_floor
 from sb3_fog.scores.image_text import ImageTextScore, Intention, scores_from_similarities
 from sb3_fog.scores.library import (
+    ReadyStateScore,
     ant_north,
     halfcheetah_front_tip_upright,
     halfcheetah_not_flipped,
@@ -21,6 +22,7 @@ __all__ = [
     "ImageTextScore",
     "Intention",
     "NoisyScore",
+    "ReadyStateScore",
     "Score",
     "ScoreError",
     "StateScore",

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
+from sb3_fog.envs.coordinates import StateCoordinates
 from sb3_fog.scores.base import Score, checked_scores
 
 
@@ -39,3 +42,13 @@ class NoisyScore(Score):
         values = checked_scores(self.score, states)
         flips = self._rng.random(len(values)) < self.flip_probability
         return np.where(flips, (1.0 + self.alpha) - values, values)
+
+    def for_coordinates(self, coordinates: StateCoordinates) -> NoisyScore:
+        """This noise on the wrapped score as it reads ``coordinates`` (a ready score adapts or refuses)."""
+        adapt = getattr(self.score, "for_coordinates", None)
+        inner = self.score if adapt is None else adapt(coordinates)
+        if inner is self.score:
+            return self
+        noisy = copy.copy(self)  # the same flips: the generator is shared
+        noisy.score = inner
+        return noisy

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import EnvSpec, WrapperSpec
 
+from sb3_fog.envs.coordinates import StateCoordinates, state_coordinates_of
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
@@ -187,6 +188,11 @@ class FoGWrapper(SkillReward):
         """
         spec = self._given_env.spec
         return None if spec is None else spec.max_episode_steps
+
+    def state_coordinates(self, score_key: str | None = None) -> StateCoordinates:
+        """Where the given env's raw state (or ``info[score_key]``) keeps its named coordinates, which
+        ready scores read (:func:`~sb3_fog.envs.coordinates.state_coordinates_of`)."""
+        return state_coordinates_of(self._given_env, score_key)
 
     @property
     def state_normalization(self) -> StateStatistics | None:

@@ -7,6 +7,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from sb3_fog.envs.coordinates import StateCoordinates, state_coordinates_of
 from sb3_fog.scores.base import Score, checked_scores
 
 
@@ -19,6 +20,14 @@ def checked_stride(score: Score, score_every: int) -> int:
     return int(score_every)
 
 
+def adapted_score(score: Score, coordinates: StateCoordinates) -> Score:
+    """``score`` as it reads states laid out as ``coordinates``: a score that reads named coordinates (a
+    ready score: ``for_coordinates``) adapts to them or refuses them with a ``ValueError``; any other
+    score is returned as it is (shared by the gym and VecEnv scoring wrappers)."""
+    adapt = getattr(score, "for_coordinates", None)
+    return score if adapt is None else adapt(coordinates)
+
+
 class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Puts the score f(s') of each reached state in ``info["score"]``.
 
@@ -27,7 +36,9 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
     step of an episode (steps 0, N, 2N, ... counted from reset) and held for the N-1 steps after
     it, as the paper does to save foundation-model calls (ablation N = 1, 10, 20). The observation
     and reward pass through unchanged. A score that misbehaves raises
-    :class:`sb3_fog.scores.ScoreError`.
+    :class:`sb3_fog.scores.ScoreError`. A ready score (:class:`sb3_fog.scores.library.ReadyStateScore`)
+    reads its coordinates where this env keeps them (:func:`~sb3_fog.envs.coordinates.state_coordinates_of`),
+    or stops with a ``ValueError`` here when the env's layout lacks them or is unknown.
 
     Example::
 
@@ -51,7 +62,8 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
         )
         gym.Wrapper.__init__(self, env)
         self.score_every = checked_stride(score, score_every)
-        self.score = score
+        #: the score as it reads this env (a ready score adapted to its layout)
+        self.score = adapted_score(score, state_coordinates_of(env, score_key))
         self.score_key = score_key
         self._steps = 0
         self._held = 1.0

@@ -7,7 +7,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from sb3_fog.scores.base import Score, checked_scores
-from sb3_fog.wrappers.state_scoring import checked_stride
+from sb3_fog.wrappers.state_scoring import adapted_score, checked_stride
 
 
 class VecStateScoring(VecEnvWrapper):
@@ -35,7 +35,8 @@ class VecStateScoring(VecEnvWrapper):
         True
 
     :param venv: a VecEnv of FoGWrapper-wrapped envs (built without a score of their own).
-    :param score: the score.
+    :param score: the score (a ready score adapts to the envs' layout, or refuses it, as in
+        :class:`~sb3_fog.wrappers.StateScoring`).
     :param score_every: N, the stride between scored states of one env.
     :param score_key: score ``info[score_key]`` instead of the raw observation (e.g. ``"frames"``
         for camera frames beside a state observation); ``None``: the raw observation, as in
@@ -48,9 +49,15 @@ class VecStateScoring(VecEnvWrapper):
         # SkillObservation puts the raw observation in info["state"]: the batch is read from info.
         self._info_key = "state" if score_key is None else score_key
         self.score_every = checked_stride(score, score_every)
-        self.score = score
+        self.score = self._adapted(score)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._held = np.ones(self.num_envs, dtype=np.float32)
+
+    def _adapted(self, score: Score) -> Score:
+        # A ready score reads the first env's layout (FoGWrapper tells it: a small object crosses the pipe).
+        if not self.venv.has_attr("state_coordinates"):
+            return score  # not FoGWrapper envs: step() says what is missing
+        return adapted_score(score, self.venv.env_method("state_coordinates", self.score_key, indices=[0])[0])
 
     def reset(self) -> np.ndarray:
         self._steps[:] = 0
