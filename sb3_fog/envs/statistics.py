@@ -13,6 +13,7 @@ Scores and metrics never see these: they read the raw state in ``info["state"]``
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -122,7 +123,12 @@ def preset_statistics(env_id: str | None) -> StateStatistics:
 
 
 def compute_state_statistics(
-    env_id: str, n_rollouts: int = 10_000, rollout_length: int = 50, seed: int = 0, min_std: float = 1e-6
+    env_id: str,
+    n_rollouts: int = 10_000,
+    rollout_length: int = 50,
+    seed: int = 0,
+    min_std: float = 1e-6,
+    make_kwargs: Mapping[str, Any] | None = None,
 ) -> StateStatistics:
     """Mean and std of the states of ``n_rollouts`` uniform-random rollouts of ``rollout_length`` steps.
 
@@ -134,8 +140,9 @@ def compute_state_statistics(
     :param rollout_length: steps per rollout.
     :param seed: seeds the env resets and the action sampling.
     :param min_std: floor for dimensions that never move (a constant dimension would divide by 0).
+    :param make_kwargs: ``gym.make`` arguments (the env as it is trained, e.g. an experiment config's ``env.kwargs``).
     """
-    env = gym.make(env_id)
+    env = gym.make(env_id, **(make_kwargs or {}))
     env.action_space.seed(seed)
     total = np.zeros(env.observation_space.shape, dtype=np.float64)
     total_sq = np.zeros_like(total)

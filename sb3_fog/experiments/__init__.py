@@ -1,7 +1,8 @@
 """Experiments from YAML configs: the ``sb3-fog`` command line (train, eval, sweep, report, validate).
 
 Layering (imports point down): ``config`` (schema, YAML, profiles, overrides) -> ``registry``
-(methods, scores, regions) -> ``algo_checks`` -> ``validation`` -> ``loading`` (read and validate)
+(methods, scores, regions) -> ``algo_checks`` -> ``env_section`` (the env's module, layout and
+statistics) -> ``validation`` -> ``loading`` (read and validate)
 -> ``builders`` (env, score, model)
 -> ``checkpoints`` -> ``resume`` (the newest checkpoint that loads) and ``locking`` (one trainer per
 run folder) -> ``runner`` (train / resume one run) -> ``sweep`` and ``report`` -> ``export`` -> ``cli``.

@@ -12,8 +12,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-from sb3_fog.envs import LAYOUTS
 from sb3_fog.experiments.config import ExperimentConfig
+from sb3_fog.experiments.env_section import computed_settings, prepare_env, state_layout
 from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, torch_module_class
 from sb3_fog.metrics import Region
 from sb3_fog.registry import named_region
@@ -38,7 +38,19 @@ __all__ = [
 
 
 def _make_base(config: ExperimentConfig) -> gym.Env:
+    # A SubprocVecEnv worker is a new process: its registries lack the user's id and layout.
+    prepare_env(config.env)
     return gym.make(config.env.id, **config.env.kwargs)
+
+
+def _statistics(config: ExperimentConfig) -> str | dict[str, Any] | None:
+    """``env.state_normalization`` as FoGWrapper takes it: ``preset``, ``{mean, std}`` or ``None``."""
+    if computed_settings(config.env) is not None:
+        raise ValueError(
+            "env.state_normalization is 'computed': compute the statistics once first "
+            "(sb3_fog.experiments.env_section.with_run_statistics, as train does), not in every env"
+        )
+    return config.env.state_normalization
 
 
 def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callable[[], gym.Env]:
@@ -52,7 +64,7 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             score=score,
             score_every=env.score_every,
             score_key=env.score_key,
-            state_normalization=env.state_normalization,
+            state_normalization=_statistics(config),
             # FoG, METRA, LSD and DoDont relabel every reward with their own phi
             **{"intrinsic_reward": False, **env.wrapper_kwargs},
         )
@@ -68,7 +80,8 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
     :attr:`~sb3_fog.scores.Score.prefers_batches` (an LLM-written one: a worker round trip per call)
     for a skill method with several envs.
 
-    :param config: a validated config.
+    :param config: a validated config, ``computed`` statistics replaced by numbers
+        (:func:`~sb3_fog.experiments.env_section.with_run_statistics`).
     :param score: the built score (shared, so that a CLIP model is loaded once).
     :param seed: seed of the envs (env ``i`` resets with ``seed + i``).
     """
@@ -107,7 +120,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     # validation allows state_normalization for skill methods only
     wrapped: gym.Env = FoGWrapper(
         base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
-        state_normalization=env.state_normalization, intrinsic_reward=False,
+        state_normalization=_statistics(config), intrinsic_reward=False,
     )
     if config.method not in SKILL_METHODS:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)
@@ -116,7 +129,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
 
 def eval_region(config: ExperimentConfig) -> Region | None:
     """The evaluation region's predicate, or ``None``."""
-    return named_region(config.eval.region, LAYOUTS[config.env.id]) if config.eval.region else None
+    return named_region(config.eval.region, state_layout(config.env)) if config.eval.region else None
 
 
 def eval_seed(config: ExperimentConfig) -> int:

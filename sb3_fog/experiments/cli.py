@@ -14,8 +14,9 @@ Usage::
 (``python -m sb3_fog`` is the same.) ``export`` copies each finished run's ``config.yaml``,
 ``metrics.json`` and ``eval/evaluations.jsonl`` (not its model or checkpoints) to another folder,
 where ``report`` gives the same table and curves. ``eval`` is :mod:`sb3_fog.saved_models`'s command line; given a
-model inside a run folder, it reads ``--env`` (and the score, region and algorithm where that
-command knows them) from the run's ``config.yaml`` unless they are given. ``gallery`` writes one
+model inside a run folder, it reads ``--env`` (and the episode length, score, region and algorithm where that
+command knows them) from the run's ``config.yaml`` unless they are given, importing the env's module
+and registering its layout (:func:`~sb3_fog.experiments.env_section.prepare_env`). ``gallery`` writes one
 self-contained HTML page of a run's skills (:mod:`sb3_fog.gallery`).
 """
 
@@ -30,6 +31,7 @@ from sb3_fog.cli_errors import reported_errors
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.checkpoints import CheckpointError
 from sb3_fog.experiments.config import ConfigError, load_yaml
+from sb3_fog.experiments.env_section import prepare_env, registered_id
 from sb3_fog.experiments.export import ExportError, export_results
 from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
@@ -176,14 +178,21 @@ def _eval(argv: list[str]) -> int:
     run_config = Path(model).parent / "config.yaml" if model else None
     if model and "--help" not in given and run_config is not None and run_config.is_file():
         # A model in a run folder: fill in what its config knows and the user left out.
-        config = config_from_dict(load_yaml(run_config), validate=False)
-        extra = {"--env": config.env.id, "--out": str(Path(model).parent / "evaluation")}
+        try:
+            config = config_from_dict(load_yaml(run_config), validate=False)
+            prepare_env(config.env)  # its module registers the id, and the layout is found by id
+        except ConfigError as error:
+            print(f"sb3-fog eval: error: {run_config}: {error}", file=sys.stderr)
+            raise SystemExit(EXIT_USAGE) from None
+        extra = {"--env": registered_id(config.env), "--out": str(Path(model).parent / "evaluation")}
         if config.score is not None and config.score.name in READY_SCORES:
             extra["--score"] = config.score.name
         if config.eval.region in REGIONS:
             extra["--region"] = str(config.eval.region)
-        if config.env.state_normalization is not None:
-            extra["--state-normalization"] = config.env.state_normalization
+        if config.env.kwargs.get("max_episode_steps") is not None:  # the run's episodes, not the id's
+            extra["--max-episode-steps"] = str(config.env.kwargs["max_episode_steps"])
+        if config.env.state_normalization == "preset":  # given statistics: the model carries them
+            extra["--state-normalization"] = "preset"
         # the algorithm class by its evaluate name: METRA+ is FoG, DoDont+ is DoDont, with other scores
         extra["--algo"] = algorithm_name(config.method)
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)

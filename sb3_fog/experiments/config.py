@@ -280,16 +280,25 @@ class ScoreConfig:
 class EnvConfig:
     """The training env: ``gym.make(id, **kwargs)`` in a :class:`sb3_fog.FoGWrapper` (FR-SAC: ScoreReward).
 
-    :param id: a registered Gymnasium id (``sb3_fog/...``).
+    :param id: a registered Gymnasium id (``sb3_fog/...``, or your own env's), or Gymnasium's
+        ``module:EnvId`` (the module that registers the id is imported first).
+    :param module: a module to import before the env is made: the one that registers ``id``
+        (e.g. ``my_package.envs``; installed, or found from the working directory as ``python -m`` finds it).
+    :param layout: where the metrics find position and pitch in the env's state, as the keys of
+        :class:`sb3_fog.envs.StateLayout` (``{position_dims: [0, 1], pitch_dim: null}``); needed for an
+        env that has no entry in :data:`sb3_fog.envs.LAYOUTS`.
     :param kwargs: ``gym.make`` arguments (e.g. ``max_episode_steps``).
     :param skill_dim: D, the number of skill dimensions (FR-SAC: ignored).
     :param discrete: one-hot skills instead of unit-sphere ones.
     :param score_every: N: score every N-th state and hold it for the N-1 after (paper: N = 2).
     :param score_key: score ``info[score_key]`` instead of the observation (e.g. ``frames`` on
         ``sb3_fog/HalfCheetahFrames-v0``: DoDont's frame classifier with a state policy).
-    :param state_normalization: ``preset``: normalise the state part of the observation with the env's
-        fixed statistics, as METRA does (:mod:`sb3_fog.envs.statistics`); ``None``: raw states. Scores
-        and metrics read raw states either way. Skill methods only.
+    :param state_normalization: normalise the state part of the observation with fixed statistics, as
+        METRA does (:mod:`sb3_fog.envs.statistics`): ``preset`` (the env's entry of ``STATE_STATISTICS``),
+        ``{mean: [...], std: [...]}``, or ``computed`` from random rollouts before training
+        (``{computed: {n_rollouts: 10000, rollout_length: 50, seed: 0}}`` sets how many; the run
+        folder's config records the statistics); ``None``: raw states. Scores and metrics read raw
+        states either way. Skill methods only.
     :param n_envs: parallel envs (with ``train_freq`` in steps: ``(episode_length, "step")``).
     :param vec_env: ``dummy`` (one process) or ``subproc``.
     :param vec_scoring: score the states of all envs in one batch (:class:`sb3_fog.wrappers.VecStateScoring`),
@@ -298,12 +307,14 @@ class EnvConfig:
     """
 
     id: str
+    module: str | None = None
+    layout: dict[str, Any] | None = None
     kwargs: dict[str, Any] = field(default_factory=dict)
     skill_dim: int = 2
     discrete: bool = False
     score_every: int = 1
     score_key: str | None = None
-    state_normalization: str | None = None
+    state_normalization: str | dict[str, Any] | None = None
     n_envs: int = 1
     vec_env: str = "dummy"
     vec_scoring: bool = False
@@ -458,6 +469,8 @@ def type_name(annotation: Any) -> str:
         or typing.get_origin(annotation) in (dict, Mapping)
     ):
         return "a mapping"
+    if typing.get_origin(annotation) in (list, tuple, Sequence):
+        return "a list"  # what YAML calls it: list[int] and tuple[int, ...] alike
     return getattr(annotation, "__name__", None) or str(annotation).replace("typing.", "")
 
 

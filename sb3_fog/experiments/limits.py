@@ -46,6 +46,8 @@ MAX_TORCH_THREADS = 1024
 MAX_NAME_CHARS = 100
 #: The longest string anywhere in a config (``description``; it is copied into config.yaml and metrics.json).
 MAX_TEXT_CHARS = 10_000
+#: The most random env steps ``state_normalization: computed`` may take (the presets took 500,000).
+MAX_STATISTICS_STEPS = 10**8
 #: The torch device types a run can train on (``auto``: CUDA when there is one).
 DEVICE_TYPES = ("cpu", "cuda", "mps")
 

@@ -2,7 +2,8 @@
 
 A run folder ``OUT`` holds::
 
-    config.yaml           the resolved config (a resumed run must match it, budget aside)
+    config.yaml           the resolved config (a resumed run must match it, budget aside; ``computed``
+                          state statistics recorded as numbers, which a resumed run takes over)
     tb/                   TensorBoard logs (SB3's, plus eval/* from the evaluation callback)
     checkpoints/          model + replay buffer at epoch boundaries, their manifests, latest.json
     eval/                 the evaluation callback's figures and evaluations.jsonl
@@ -33,7 +34,6 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_fog.callbacks import SkillEvaluationCallback
-from sb3_fog.envs import LAYOUTS
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.experiments.builders import (
     build_eval_env,
@@ -51,7 +51,16 @@ from sb3_fog.experiments.checkpoints import (
     write_json_atomically,
     write_text_atomically,
 )
-from sb3_fog.experiments.config import RESUMABLE_KEYS, ConfigError, ExperimentConfig, dump_config, load_yaml, plain
+from sb3_fog.experiments.config import (
+    RESUMABLE_KEYS,
+    ConfigError,
+    ExperimentConfig,
+    dump_config,
+    load_yaml,
+    plain,
+    read_config,
+)
+from sb3_fog.experiments.env_section import computed_settings, prepare_env, state_layout, with_run_statistics
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
 from sb3_fog.experiments.registry import algorithm_name
@@ -106,8 +115,18 @@ def is_finished(out_dir: str | Path) -> bool:
     return (Path(out_dir) / METRICS_FILE).is_file()
 
 
+def _saved_config(path: Path) -> dict[str, Any]:
+    """A run's ``config.yaml`` with the defaults of keys added since it was written (``env.module``,
+    ``env.layout``), so that a run folder of an older sb3_fog still resumes."""
+    saved = load_yaml(path)
+    try:
+        return plain(read_config(saved).to_dict())
+    except ConfigError:
+        return saved  # the comparison names what differs
+
+
 def _check_same_config(config: ExperimentConfig, saved_path: Path) -> None:
-    saved = load_yaml(saved_path)
+    saved = _saved_config(saved_path)
     current = plain(config.to_dict())
     changed = sorted(
         key for key in set(saved) | set(current) if key not in RESUMABLE_KEYS and saved.get(key) != current.get(key)
@@ -141,7 +160,9 @@ def train(
         result = train(load_config("configs/tiny_point.yaml"), "runs/tiny")
         print(result.report["metrics"]["state_coverage"])
 
-    :param config: a config; it is validated before the run folder is created or touched.
+    :param config: a config; it is validated before the run folder is created or touched. ``computed``
+        state statistics are computed from random rollouts once the folder is locked (a resumed run
+        takes those its ``config.yaml`` recorded).
     :param out_dir: the run folder (an empty or missing one for a new run).
     :param resume: continue the run in ``out_dir`` instead of refusing to touch it.
     :param callbacks: more SB3 callbacks (after the checkpoint and evaluation callbacks).
@@ -154,6 +175,7 @@ def train(
     """
     out = Path(out_dir)
     validate_config(config)  # before the folder exists: a folder of a config that cannot train blocks a retry
+    prepare_env(config.env)  # env.layout into LAYOUTS, for what finds layouts by id (sb3_fog.envs.layout_of)
     with run_lock(out):
         return _train_locked(config, out, resume, callbacks, provenance)
 
@@ -211,6 +233,18 @@ def _resume_point(config: ExperimentConfig, out: Path, resume: bool, budget: int
     return candidates, None
 
 
+def _with_statistics(config: ExperimentConfig, out: Path, resume: bool) -> ExperimentConfig:
+    """``config`` with ``computed`` statistics as numbers: a resumed run's own (its ``config.yaml``), else new ones.
+
+    A folder that :func:`_resume_point` refuses (a run there, no ``resume``) costs no rollouts.
+    """
+    if computed_settings(config.env) is None or (not resume and run_state(out) is not None):
+        return config
+    saved = out / CONFIG_FILE
+    env = load_yaml(saved).get("env") if resume and saved.is_file() else None
+    return with_run_statistics(config, env.get("state_normalization") if isinstance(env, dict) else None)
+
+
 def _train_locked(
     config: ExperimentConfig,
     out: Path,
@@ -219,6 +253,7 @@ def _train_locked(
     provenance: dict[str, Any] | None,
 ) -> RunResult:
     budget = budget_timesteps(config)
+    config = _with_statistics(config, out, resume)
     candidates, done = _resume_point(config, out, resume, budget)
     if done is not None:
         return done
@@ -312,6 +347,7 @@ def _evaluation_callbacks(config: ExperimentConfig, eval_env: Any, out: Path) ->
             eval_freq=config.eval.every,
             n_skills=config.eval.n_skills,
             log_dir=(out / EVALUATIONS_FILE).parent,
+            layout=state_layout(config.env),
             region=eval_region(config),
             video_freq=config.eval.video_every,
             video_skills=config.eval.video_skills,
@@ -328,7 +364,7 @@ def evaluate_as_configured(config: ExperimentConfig, model: Any, eval_env: Any) 
         model,
         eval_env,
         n_skills=config.eval.n_skills,
-        layout=LAYOUTS[config.env.id],
+        layout=state_layout(config.env),
         region=region,
         seed=eval_seed(config),
         safe_region=region,
@@ -355,7 +391,7 @@ def evaluate_run_folder(run_dir: str | Path, random_actions: bool = False) -> tu
 def _final_report(
     config: ExperimentConfig, model: Any, eval_env: Any, out: Path, budget: int, provenance: dict[str, Any] | None
 ) -> dict[str, Any]:
-    layout = LAYOUTS[config.env.id]
+    layout = state_layout(config.env)
     evaluation = evaluate_as_configured(config, model, eval_env)
     figure = plot_skill_trajectories(
         evaluation,
@@ -407,8 +443,11 @@ def _drop_evaluations_after(path: Path, timesteps: int) -> None:
 
 
 def load_run_config(out_dir: str | Path) -> ExperimentConfig:
-    """The config a run folder was trained with (its ``config.yaml``)."""
+    """The config a run folder was trained with (its ``config.yaml``), its env's module imported and
+    its ``env.layout`` registered (:func:`~sb3_fog.experiments.env_section.prepare_env`)."""
     path = Path(out_dir) / CONFIG_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found: is {out_dir} a run folder written by sb3-fog train?")
-    return config_from_dict(load_yaml(path), machine=False)  # trained, perhaps elsewhere: read it here, not train it
+    config = config_from_dict(load_yaml(path), machine=False)  # trained, perhaps elsewhere: read it here, not train it
+    prepare_env(config.env)
+    return config

@@ -9,14 +9,16 @@ within bounds, devices torch knows, and a replay buffer and networks that fit th
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
 import gymnasium as gym
+from gymnasium import spaces
 from gymnasium.envs.registration import load_env_creator
 
 import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
-from sb3_fog.envs import LAYOUTS
+from sb3_fog.envs import LAYOUTS, StateLayout
 from sb3_fog.envs.rendering import gl_errors_as_backend_errors
 from sb3_fog.envs.statistics import STATE_STATISTICS
 from sb3_fog.experiments.algo_checks import check_algorithm
@@ -27,13 +29,24 @@ from sb3_fog.experiments.config import (
     ScoreConfig,
     check_value,
     read_dataclass,
+    shortened,
     unknown_key_error,
+)
+from sb3_fog.experiments.env_section import (
+    COMPUTED_DEFAULTS,
+    computed_settings,
+    config_layout,
+    import_env_modules,
+    registered_id,
+    shipped_layout,
+    state_layout,
 )
 from sb3_fog.experiments.limits import (
     MAX_ENVS,
     MAX_EPOCHS,
     MAX_NAME_CHARS,
     MAX_SKILLS,
+    MAX_STATISTICS_STEPS,
     MAX_TIMESTEPS,
     MAX_TORCH_THREADS,
     SEED_LIMIT,
@@ -41,6 +54,7 @@ from sb3_fog.experiments.limits import (
     check_machine,
     check_range,
     check_text,
+    env_spaces,
 )
 from sb3_fog.experiments.registry import (
     HEAVY_SCORES,
@@ -144,29 +158,23 @@ def check_folder_name(key: str, name: str) -> None:
 
 
 def _check_env(env: EnvConfig, method: str) -> None:
-    if env.id not in gym.registry:
-        known = sorted(env_id for env_id in gym.registry if env_id.startswith("sb3_fog/"))
-        raise ConfigError("env.id", f"names an unregistered env {env.id!r}; sb3_fog's ids: {', '.join(known)}")
-    if env.id not in LAYOUTS:
+    import_env_modules(env)  # first: the module registers the id
+    env_id = registered_id(env)
+    if env_id not in gym.registry:
+        known = sorted(name for name in gym.registry if name.startswith("sb3_fog/"))
         raise ConfigError(
-            "env.id", f"{env.id!r} has no state layout for the evaluation metrics; use one of {', '.join(sorted(LAYOUTS))}"
+            "env.id",
+            f"names an unregistered env {env_id!r}; sb3_fog's ids: {', '.join(known)} "
+            "(your own env: name the module that registers it in env.module)",
         )
+    _check_layout(env)
     for key, maximum in (("skill_dim", MAX_SKILLS), ("score_every", None), ("n_envs", MAX_ENVS)):
         check_range(f"env.{key}", getattr(env, key), 1, maximum)
     if env.discrete and env.skill_dim < 2:
         raise ConfigError("env.skill_dim", "must be >= 2 with discrete skills (one-hots)")
     if env.score_key is not None and method not in SKILL_METHODS:
         raise ConfigError("env.score_key", f"has no use with {method}: its ScoreReward scores the observation")
-    if env.state_normalization is not None:
-        if env.state_normalization != "preset":
-            raise ConfigError("env.state_normalization", f"must be 'preset' or null, got {env.state_normalization!r}")
-        if method not in SKILL_METHODS:
-            raise ConfigError("env.state_normalization", f"has no use with {method}: it trains on raw states")
-        if env.id not in STATE_STATISTICS:
-            raise ConfigError(
-                "env.state_normalization",
-                f"no preset statistics for {env.id!r} (known: {', '.join(sorted(STATE_STATISTICS))})",
-            )
+    _check_state_normalization(env, method)
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
     _check_env_kwargs(env)
@@ -181,6 +189,120 @@ def _check_env(env: EnvConfig, method: str) -> None:
         if name not in parameters:
             raise unknown_key_error(key, name, parameters, what=" (not a FoGWrapper argument)")
         check_value(key, value, parameters[name].annotation)
+    _check_fits_observation(env)
+
+
+def _check_layout(env: EnvConfig) -> None:
+    """``env.layout``, or the layout sb3_fog (or the env's module) has for the id: one is needed."""
+    layout, shipped, env_id = config_layout(env), shipped_layout(env), registered_id(env)
+    if layout is None:
+        if shipped is None:
+            raise ConfigError(
+                "env.id",
+                f"names {env_id!r}, which has no state layout for the evaluation metrics: give env.layout (e.g. "
+                "{position_dims: [0, 1]} for obs[0] = x, obs[1] = y), or use one of "
+                f"{', '.join(sorted(name for name in LAYOUTS if name.startswith('sb3_fog/')))}",
+            )
+        return
+    if shipped is not None and layout != shipped:
+        raise ConfigError("env.layout", f"contradicts {env_id}'s own layout {shipped} (sb3_fog.envs.LAYOUTS): remove it")
+    dims = layout.position_dims
+    if not 1 <= len(dims) <= 2:
+        raise ConfigError("env.layout.position_dims", f"must hold 1 or 2 indices (x, or x and y), got {list(dims)}")
+    if len(set(dims)) != len(dims):
+        raise ConfigError("env.layout.position_dims", f"names one index twice: {list(dims)}")
+    for key, index in _layout_indices(layout):
+        check_range(key, index, 0)
+
+
+def _layout_indices(layout: StateLayout) -> list[tuple[str, int]]:
+    """The state indices a layout reads, each with its config key."""
+    indices = [("env.layout.position_dims", index) for index in layout.position_dims]
+    return indices + ([("env.layout.pitch_dim", layout.pitch_dim)] if layout.pitch_dim is not None else [])
+
+
+def _check_state_normalization(env: EnvConfig, method: str) -> None:
+    value, key = env.state_normalization, "env.state_normalization"
+    if value is None:
+        return
+    if value not in ("preset", "computed") and not isinstance(value, dict):
+        raise ConfigError(key, f"must be preset, computed, {{mean: [...], std: [...]}} or null, got {value!r}")
+    if method not in SKILL_METHODS:
+        raise ConfigError(key, f"has no use with {method}: it trains on raw states")
+    if value == "preset":
+        if registered_id(env) not in STATE_STATISTICS:
+            raise ConfigError(
+                key,
+                f"no preset statistics for {registered_id(env)!r} (known: {', '.join(sorted(STATE_STATISTICS))}); "
+                "give {mean: [...], std: [...]} or computed",
+            )
+    elif isinstance(value, dict) and set(value) == {"mean", "std"}:
+        _check_statistics(value["mean"], value["std"])
+    elif computed_settings(env) is None:  # a mapping of other keys
+        raise ConfigError(key, f"as a mapping takes mean and std, or computed; got the keys {', '.join(map(str, value))}")
+    elif isinstance(value, dict):
+        _check_computed(value["computed"])
+
+
+def _check_statistics(mean: Any, std: Any) -> None:
+    """Given statistics: lists of finite numbers, of one length, every std > 0."""
+    for name, values in (("mean", mean), ("std", std)):
+        key = f"env.state_normalization.{name}"
+        if not isinstance(values, list) or not values or not _all_numbers(values):
+            raise ConfigError(key, f"must be a list of numbers, one per state dimension, got {shortened(repr(values))}")
+        bad = next((index for index, number in enumerate(values) if not math.isfinite(number)), None)
+        if bad is not None:
+            raise ConfigError(key, f"must be finite numbers; index {bad} is {values[bad]}")
+    if len(mean) != len(std):
+        raise ConfigError("env.state_normalization.std", f"has {len(std)} values but mean has {len(mean)}: one each per state dimension")
+    bad = next((index for index, number in enumerate(std) if number <= 0), None)
+    if bad is not None:
+        raise ConfigError("env.state_normalization.std", f"must be > 0 (it divides the state); index {bad} is {std[bad]}")
+
+
+def _all_numbers(values: list[Any]) -> bool:
+    return all(isinstance(value, (int, float)) and not isinstance(value, bool) for value in values)
+
+
+def _check_computed(settings: Any) -> None:
+    """``{computed: {n_rollouts, rollout_length, seed}}``: known keys, integers within bounds."""
+    prefix = "env.state_normalization.computed"
+    if settings is None:
+        return
+    if not isinstance(settings, dict):
+        raise ConfigError(prefix, f"must be a mapping of {', '.join(COMPUTED_DEFAULTS)} (or null), got {settings!r}")
+    for name, value in settings.items():
+        if name not in COMPUTED_DEFAULTS:
+            raise unknown_key_error(f"{prefix}.{name}", str(name), COMPUTED_DEFAULTS)
+        check_value(f"{prefix}.{name}", value, int)
+    merged = {**COMPUTED_DEFAULTS, **settings}
+    check_range(f"{prefix}.n_rollouts", merged["n_rollouts"], 1)
+    check_range(f"{prefix}.rollout_length", merged["rollout_length"], 1)
+    check_range(f"{prefix}.seed", merged["seed"], *_SEED_RANGE)
+    steps = merged["n_rollouts"] * merged["rollout_length"]
+    if steps > MAX_STATISTICS_STEPS:
+        raise ConfigError(prefix, f"makes {steps:,} random env steps; at most {MAX_STATISTICS_STEPS:,}")
+
+
+def _check_fits_observation(env: EnvConfig) -> None:
+    """The layout's indices and the statistics' length against the env's observation (one ``gym.make``)."""
+    layout, value = config_layout(env), env.state_normalization
+    reads_observation = layout is not None and layout.state_key == "state"
+    given = isinstance(value, dict) and set(value) == {"mean", "std"}
+    normalised = given or computed_settings(env) is not None
+    found = env_spaces(env) if reads_observation or normalised else None
+    if found is None:  # nothing to check, or a renderer that cannot start here
+        return
+    space, env_id = found[0], registered_id(env)
+    if not isinstance(space, spaces.Box) or len(space.shape) != 1:
+        key = "env.state_normalization" if normalised else "env.layout.state_key"
+        raise ConfigError(key, f"needs a state vector as the observation; {env_id} gives {space}")
+    dim = space.shape[0]
+    for key, index in _layout_indices(layout) if reads_observation and layout is not None else []:
+        if index >= dim:
+            raise ConfigError(key, f"reads index {index}, but {env_id}'s observation has {dim} dims (0 to {dim - 1})")
+    if given and len(value["mean"]) != dim:
+        raise ConfigError("env.state_normalization.mean", f"has {len(value['mean'])} values, but {env_id}'s observation has {dim} dims")
 
 
 def _check_env_kwargs(env: EnvConfig) -> None:
@@ -191,7 +313,7 @@ def _check_env_kwargs(env: EnvConfig) -> None:
         check_value("env.kwargs.max_episode_steps", steps, int)
         if steps < 1:
             raise ConfigError("env.kwargs.max_episode_steps", f"must be >= 1, got {steps}")
-    spec = gym.spec(env.id)
+    spec = gym.spec(registered_id(env))
     with gl_errors_as_backend_errors():  # loading a MuJoCo env's class imports mujoco, which reads MUJOCO_GL
         creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
     parameters, takes_more = constructor_parameters(creator)
@@ -232,7 +354,7 @@ def validate_score(score: ScoreConfig, key: str) -> None:
 def episode_length(config: ExperimentConfig) -> int | None:
     """Steps per episode: ``env.kwargs.max_episode_steps`` or the registered time limit."""
     steps = config.env.kwargs.get("max_episode_steps")
-    return int(steps) if steps is not None else gym.spec(config.env.id).max_episode_steps
+    return int(steps) if steps is not None else gym.spec(registered_id(config.env)).max_episode_steps
 
 
 def budget_timesteps(config: ExperimentConfig) -> int:
@@ -277,6 +399,6 @@ def _check_eval(config: ExperimentConfig) -> None:
                 "eval.region", f"names an unknown region {evaluation.region!r}; choose one of {', '.join(REGION_NAMES)}"
             )
         try:
-            named_region(evaluation.region, LAYOUTS[config.env.id])
+            named_region(evaluation.region, state_layout(config.env))
         except ValueError as error:
             raise ConfigError("eval.region", f"does not fit {config.env.id}: {error}") from error
