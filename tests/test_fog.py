@@ -1,10 +1,11 @@
 import inspect
+import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from conftest import tiny_fog
+from conftest import TINY, tiny_fog
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -305,6 +306,22 @@ def test_fog_learns_in_subprocess_envs_with_every_ready_score_and_a_lambda(env_i
         assert env.get_attr("spec")[0].additional_wrappers[-1].kwargs["score"].name == make_score().name
     finally:
         env.close()
+
+
+def test_learn_that_ends_before_learning_starts_warns_with_the_fix():
+    model = FoG("MlpPolicy", north_env(), device="cpu", **{k: v for k, v in TINY.items() if k != "device"})  # METRA's 10,000
+    with pytest.warns(UserWarning, match=r"FoG.learn stops once it reaches step 200, before learning_starts=10000.*"
+                                         r"trains nothing.*FoG\(\.\.\., learning_starts=50\)"):
+        model.learn(200)
+    assert model._n_updates == 0
+    # a resumed run counts on from the 400 steps collected (8 episodes of 50)
+    with pytest.warns(UserWarning, match=r"learn stops once it reaches step 500"):
+        model.learn(100, reset_num_timesteps=False)
+    trained = tiny_fog(north_env())  # learning_starts=100
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        trained.learn(200)
+    assert trained._n_updates > 0 and not [item for item in record if "learning_starts" in str(item.message)]
 
 
 def test_action_noise_is_accepted_and_n_steps_is_refused_with_the_reason():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 
 from sb3_fog import FoG, FoGWrapper, PhiTrainingCallback, attach_phi, evaluate_skills
 from sb3_fog.scores import point_north
+from sb3_fog.wrappers import skill_reward
 
 SMALL = {"learning_starts": 100, "policy_kwargs": {"net_arch": [32, 32]}, "seed": 0}
 
@@ -37,6 +40,47 @@ def test_without_the_callback_each_env_trains_a_phi_of_its_own():
     SAC("MlpPolicy", env, **SMALL).learn(300)
     first, second = env.get_attr("phi")
     assert first is not second and not same_weights(weights(first), weights(second))
+
+
+@pytest.fixture
+def fresh_phi_watch(monkeypatch):
+    """A process whose watch over online phi training has not warned yet (it warns once per process)."""
+    monkeypatch.setattr(skill_reward, "ONLINE_PHI_TRAINERS", skill_reward.OnlinePhiTrainers())
+
+
+def several_phi_warnings(record: list[warnings.WarningMessage]) -> list[str]:
+    return [str(item.message) for item in record if "PhiTrainingCallback()" in str(item.message)]
+
+
+def test_several_envs_without_the_callback_warn_once_at_learn_with_the_fix(fresh_phi_watch):
+    model = SAC("MlpPolicy", make_vec_env(make_point, n_envs=3), **SMALL)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        model.learn(60)
+    [message] = several_phi_warnings(record)
+    assert "each train their own phi" in message and "pass callback=PhiTrainingCallback() to learn" in message
+
+
+def test_a_subprocess_env_training_its_own_phi_warns_in_its_worker(fresh_phi_watch, capfd):
+    # The worker's warning goes to its stderr, which a spawned worker shares with this process.
+    env = make_vec_env(make_point, n_envs=2, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": "spawn"})
+    try:
+        SAC("MlpPolicy", env, **SMALL).learn(10)
+    finally:
+        env.close()
+    err = capfd.readouterr().err
+    assert "SubprocVecEnv worker trains its own phi" in err and "PhiTrainingCallback()" in err
+
+
+def test_no_phi_warning_in_the_correct_setups(fresh_phi_watch):
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        SAC("MlpPolicy", make_vec_env(make_point, n_envs=2), **SMALL).learn(60, callback=PhiTrainingCallback())
+        SAC("MlpPolicy", make_vec_env(make_point, n_envs=1), **SMALL).learn(60)  # one env: one phi
+        venv = make_vec_env(lambda: make_point(intrinsic_reward=False), n_envs=2)
+        FoG("MlpPolicy", venv, train_freq=(10, "step"), learning_starts=20, batch_size=16, gradient_steps=1,
+            policy_kwargs={"net_arch": [16]}, phi_net_arch=(16,)).learn(60)  # FoG's phi is its own
+    assert several_phi_warnings(record) == []
 
 
 @pytest.mark.parametrize("vec_env_cls", [DummyVecEnv, SubprocVecEnv])

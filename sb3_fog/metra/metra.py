@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -543,7 +544,11 @@ class METRA(SAC):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfMETRA:
-        """SAC's ``learn``; TensorBoard runs are named after the class (FoG, METRA, ...) by default."""
+        """SAC's ``learn``; TensorBoard runs are named after the class (FoG, METRA, ...) by default.
+
+        It warns when the call ends before ``learning_starts`` transitions are in (METRA's default is
+        10,000): SB3 would only collect and take no gradient step.
+        """
         return super().learn(
             total_timesteps=total_timesteps,
             callback=callback,
@@ -551,4 +556,29 @@ class METRA(SAC):
             tb_log_name=tb_log_name or type(self).__name__,
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
+        )
+
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: Any = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> tuple[int, Any]:
+        total_timesteps, callback = super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
+        self._warn_if_nothing_trains(total_timesteps)  # after SB3's checks: the step this call stops at, resumed or not
+        return total_timesteps, callback
+
+    def _warn_if_nothing_trains(self, end: int) -> None:
+        # SB3 trains once num_timesteps > learning_starts; learn stops once num_timesteps >= end.
+        if end > self.learning_starts:
+            return
+        name = type(self).__name__
+        warnings.warn(
+            f"{name}.learn stops once it reaches step {end}, before learning_starts={self.learning_starts} transitions "
+            "are collected: it collects and trains nothing (METRA's 10,000 is for runs of millions of steps); build the "
+            f"model with a smaller learning_starts, e.g. {name}(..., learning_starts={max(end // 4, 1)}), or learn for longer",
+            UserWarning,
+            stacklevel=4,
         )

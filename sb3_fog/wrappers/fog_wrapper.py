@@ -45,7 +45,8 @@ class FoGWrapper(SkillReward):
 
     With several envs, or to save phi with the model, pass :class:`sb3_fog.PhiTrainingCallback` to
     ``learn``: it trains one phi for all envs and makes it ``model.phi``. Alone, this wrapper trains
-    its own phi online. :class:`sb3_fog.FoG` relabels rewards itself (faithful METRA/FoG).
+    its own phi online (several envs without the callback each train their own, and it warns once).
+    :class:`sb3_fog.FoG` relabels rewards itself (faithful METRA/FoG).
 
     ``info`` carries ``state`` (raw state), ``skill``, ``score``, ``task_reward`` and
     ``skill_reward``. :meth:`set_skill` fixes the skill for evaluation.

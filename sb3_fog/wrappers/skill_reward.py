@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import warnings
+import weakref
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -11,6 +14,60 @@ import torch as th
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
 from sb3_fog.wrappers.skill_observation import split_skill
+
+#: What to do when several envs train a phi each: the warning's fix.
+SEVERAL_PHIS_FIX = (
+    "pass callback=PhiTrainingCallback() to learn (from sb3_fog import PhiTrainingCallback): it trains one phi for "
+    "all envs, from all their transitions, and makes it model.phi, which model.save stores"
+)
+_SB3_WORKER_MODULE = "stable_baselines3.common.vec_env.subproc_vec_env"
+
+
+def _in_sb3_subprocess_worker() -> bool:
+    """Whether this process is one of SB3's ``SubprocVecEnv`` workers (its target is SB3's worker loop)."""
+    target = getattr(multiprocessing.current_process(), "_target", None)
+    return getattr(target, "__module__", None) == _SB3_WORKER_MODULE
+
+
+class OnlinePhiTrainers:
+    """Notices, once per process, envs that each train their own phi online where one phi is meant.
+
+    Stock SAC on several :class:`SkillReward` envs without :class:`sb3_fog.PhiTrainingCallback`
+    trains one phi per env: n rewards for one policy, and no ``model.phi`` to save. Nothing in SB3
+    tells an env how many siblings it has, so this looks at the steps: envs of one process (a
+    ``DummyVecEnv``, or an evaluation env beside the training env) step in turn, so one online
+    trainer stepping again after another one with another phi means several phis; an env in a
+    ``SubprocVecEnv`` worker that trains online trains a phi that never reaches the main process.
+    """
+
+    def __init__(self) -> None:
+        self._seen: weakref.WeakSet[SkillReward] = weakref.WeakSet()
+        self._last: weakref.ref[SkillReward] | None = None
+        self.warned = False
+
+    def stepped(self, wrapper: SkillReward) -> None:
+        """Record an online phi-training step of ``wrapper``; warn the first time several phis show."""
+        if self.warned:
+            return
+        last = self._last() if self._last is not None else None
+        interleaved = wrapper in self._seen and last is not None and last is not wrapper and last.phi is not wrapper.phi
+        self._seen.add(wrapper)
+        self._last = weakref.ref(wrapper)
+        if interleaved:
+            self._warn("several envs of this process each train their own phi online (several training envs, or an "
+                       "evaluation env beside the training env): each learns a different phi, so the policy is paid by "
+                       "different rewards, and none is model.phi or saved with the model")
+        elif _in_sb3_subprocess_worker():
+            self._warn("an env in a SubprocVecEnv worker trains its own phi online: every env learns a different phi, "
+                       "and none reaches the main process, so none is model.phi or saved with the model")
+
+    def _warn(self, what: str) -> None:
+        self.warned = True
+        warnings.warn(f"FoGWrapper: {what}; {SEVERAL_PHIS_FIX}", UserWarning, stacklevel=3)
+
+
+#: This process's watch over envs that train phi online.
+ONLINE_PHI_TRAINERS = OnlinePhiTrainers()
 
 
 class TransitionMemory:
@@ -207,6 +264,7 @@ class SkillReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         score = float(info.get("score", 1.0))
         info["skill_reward"] = skill_reward
         if self.memory is not None and self.train_phi:
+            ONLINE_PHI_TRAINERS.stepped(self)
             self.memory.add(state, next_state, reward_skill, score)
             if self.memory.size >= self.phi_learning_starts:
                 for _ in range(self.phi_gradient_steps):
