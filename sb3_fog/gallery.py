@@ -19,8 +19,8 @@ skills of the page are those of the run's final evaluation. The page has
 * a header: the run's name, method, env, env steps and headline metrics (the run's ``metrics.json``,
   48 skills by default, and those of the page's own skills, re-evaluated on this machine's CPU, with a
   note of why they differ where they do), and the figure of all its skills;
-* one card per evaluation skill: its animation (an animated GIF rendered by
-  :func:`sb3_fog.video.record_skill_video`), its trajectory (x-y, or x over time as in
+* one card per evaluation skill: its animation (an H.264 MP4 played by ``<video autoplay loop muted>``,
+  or with ``format="gif"`` an animated GIF, rendered by :func:`sb3_fog.video.record_skill_video`), its trajectory (x-y, or x over time as in
   :func:`sb3_fog.plotting.plot_skill_trajectories`; the axes are shared by all cards), the score
   f(s) of each step (``info["score"]`` of :class:`sb3_fog.FoGWrapper`, the config's score; 1 without
   one), with the skill vector as caption;
@@ -30,8 +30,9 @@ skills of the page are those of the run's final evaluation. The page has
 Animations need an env that renders ``rgb_array`` frames and a GL backend (``MUJOCO_GL=egl`` or
 ``osmesa``, see :mod:`sb3_fog.envs.rendering`). Without them (the point env; a machine without EGL)
 the page is written all the same, without animations, and says why; a warning goes to stderr.
-The default size (50 frames of 160 x 116 pixels per skill, 10 fps) keeps a page of 16 HalfCheetah
-skills at about 2 MB.
+The default size (51 frames of 160 x 128 pixels per skill, 10 fps, H.264 at constant rate factor 25)
+keeps a page of all 48 HalfCheetah skills under 3 MB, small enough to mail; as GIFs the same page is
+~18 MB (docs/gallery.md, ``benchmarks/gallery_size.py``).
 """
 
 from __future__ import annotations
@@ -74,13 +75,22 @@ from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories, skill_
 from sb3_fog.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
 from sb3_fog.saved_models import load_model
 from sb3_fog.skills import DiscreteSkills, SkillSpace
-from sb3_fog.video import RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
+from sb3_fog.video import X264_PRESETS, RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
 
 PAGE_FILE = "index.html"
 DEFAULT_FRAMES = 50
 DEFAULT_FPS = 10.0
 DEFAULT_WIDTH = 160
+#: The animation formats and their MIME types. MP4 (H.264) plays in every current browser and is ~10x
+#: smaller than a GIF of the same frames at better quality (``benchmarks/gallery_size.py``).
+ANIMATION_FORMATS = {"mp4": "video/mp4", "gif": "image/gif"}
+DEFAULT_FORMAT = "mp4"
+#: H.264's constant rate factor and x264 preset of the gallery's MP4s: the largest quality at which 48
+#: HalfCheetah skills fit a 3 MB page (crf 23 gave 3.3 MB). The luma PSNR is ~37 dB: enlarged, faint ringing
+#: around the moving body and softer colour edges (yuv420p keeps colour at half resolution). "veryslow" takes ~0.3 s per skill, about what a GIF took, for ~20% fewer bytes than "medium".
+DEFAULT_CRF = 25
+DEFAULT_PRESET = "veryslow"
 #: The order of the metrics in the header and the curves; others follow alphabetically.
 METRIC_ORDER = (
     "state_coverage", "flip_percentage", "upside_down_percentage", "region_share", "region_state_share",
@@ -102,15 +112,35 @@ class AnimationSettings:
     :param fps: frames per second.
     :param width: frame width in pixels; the height is 3/4 of it, less the 4-pixel colour bar, rounded
         so that frame and bar fill whole 16-pixel video blocks.
+    :param format: ``"mp4"`` (H.264, a ``<video>``) or ``"gif"`` (an ``<img>``, ~10x the bytes).
+    :param crf: H.264's constant rate factor of an MP4 (0 lossless to 51 worst; +6 about halves the bytes).
+    :param preset: x264's preset of an MP4 (:data:`sb3_fog.video.X264_PRESETS`; slower: fewer bytes).
     """
 
     frames: int = DEFAULT_FRAMES
     fps: float = DEFAULT_FPS
     width: int = DEFAULT_WIDTH
+    format: str = DEFAULT_FORMAT
+    crf: int = DEFAULT_CRF
+    preset: str = DEFAULT_PRESET
 
     def __post_init__(self) -> None:
         if self.frames < 1 or self.fps <= 0 or self.width < 16:
             raise GalleryError(f"need frames >= 1, fps > 0 and width >= 16; got {self.frames}, {self.fps}, {self.width}")
+        if self.format not in ANIMATION_FORMATS:
+            raise GalleryError(f"format must be one of {sorted(ANIMATION_FORMATS)}, got {self.format!r}")
+        if not 0 <= self.crf <= 51 or self.preset not in X264_PRESETS:
+            raise GalleryError(f"need crf in 0..51 and preset in {X264_PRESETS}; got {self.crf}, {self.preset!r}")
+
+    @property
+    def mime(self) -> str:
+        """The animations' MIME type (``video/mp4``, ``image/gif``)."""
+        return ANIMATION_FORMATS[self.format]
+
+    @property
+    def is_video(self) -> bool:
+        """The animations are videos (a ``<video>`` element), not images."""
+        return self.mime.startswith("video/")
 
     @property
     def height(self) -> int:
@@ -135,7 +165,7 @@ class Card:
     :param trajectory: the trajectory plot, a PNG data URI.
     :param score: the per-step score plot, a PNG data URI.
     :param stats: short facts of the rollout ("200 steps", "mean f(s) 0.98", ...).
-    :param animation: the animated GIF as a data URI; ``None`` when it could not be rendered.
+    :param animation: the animation (MP4 or GIF) as a data URI; ``None`` when it could not be rendered.
     """
 
     index: int
@@ -311,13 +341,13 @@ def record_animations(
     settings: AnimationSettings,
     seed: int,
 ) -> tuple[list[str | None], str | None]:
-    """One GIF per evaluation skill (a data URI), rolled out as the evaluation did (reset seed ``seed + i``).
+    """One animation per evaluation skill (a data URI), rolled out as the evaluation did (reset seed ``seed + i``).
 
     :param model: the policy.
     :param factory: makes the render envs (:func:`render_env_factory`).
     :param evaluation: the evaluation whose skills are animated.
     :param skill_space: the skills' space.
-    :param settings: frames, fps and size.
+    :param settings: frames, fps, size and format.
     :param seed: the evaluation's seed.
     :return: the animations (``None`` each when rendering is impossible) and why they are missing.
     """
@@ -325,15 +355,16 @@ def record_animations(
     animations: list[str | None] = []
     with tempfile.TemporaryDirectory(prefix="sb3_fog_gallery_") as folder:
         for index, trajectory in enumerate(evaluation.trajectories):
-            path = Path(folder) / f"skill_{index}.gif"
+            path = Path(folder) / f"skill_{index}.{settings.format}"
             try:
                 record_skill_video(
                     model, factory, trajectory.skill[None], path, fps=settings.fps, max_skills=1,
                     skill_space=skill_space, seed=seed + index, frame_every=settings.frame_every(longest),
+                    crf=settings.crf, preset=settings.preset,
                 )
             except (RenderingUnavailable, RenderingBackendError) as error:
                 return [None] * len(evaluation.trajectories), f"{type(error).__name__}: {first_line(error)}"
-            animations.append(data_uri(path.read_bytes(), "image/gif"))
+            animations.append(data_uri(path.read_bytes(), settings.mime))
     return animations, None
 
 
@@ -486,7 +517,7 @@ def make_cards(
     :param evaluation: the evaluation.
     :param layout: where position and pitch lie in the state.
     :param discrete: one-hot skills.
-    :param animations: one GIF data URI (or ``None``) per skill.
+    :param animations: one animation data URI (or ``None``) per skill.
     :param has_score: the env scores states (else every f(s) is 1).
     """
     skills = np.stack([np.asarray(t.skill, dtype=np.float64) for t in evaluation.trajectories])
@@ -526,7 +557,7 @@ h2 { font-size: 21px; margin: 30px 0 6px; }
 .grid { display: grid; grid-template-columns: repeat(auto-fill, minmax(230px, 1fr)); gap: 14px; }
 .card { margin: 0; background: #fff; border: 1px solid var(--line); border-radius: 10px; overflow: hidden;
         box-shadow: 0 1px 2px rgba(0,0,0,.04); display: flex; flex-direction: column; }
-.card img { display: block; width: 100%; height: auto; }
+.card img, .card video { display: block; width: 100%; height: auto; }
 .card .anim { background: #000; }
 .card .missing { padding: 14px 8px; display: flex; align-items: center; justify-content: center; background: #eef0f3;
                  color: var(--muted); font-size: 13px; }
@@ -568,13 +599,21 @@ def chips_html(metrics: dict[str, float]) -> str:
     return f'<ul class="chips">{items}</ul>'
 
 
+def animation_html(card: Card, settings: AnimationSettings) -> str:
+    """The card's animation: a looping, muted ``<video>`` (browsers autoplay only muted ones; ``playsinline``
+    keeps iOS from going full screen) or an ``<img>``; a placeholder without one."""
+    if card.animation is None:
+        return '<div class="missing">no animation</div>'
+    size = f'width="{settings.width}" height="{settings.height + _COLOR_BAR}"'
+    if settings.is_video:
+        return (f'<video class="anim" src="{card.animation}" {size} autoplay loop muted playsinline '
+                f'aria-label="skill {card.index} rollout">skill {card.index} rollout (an H.264 video)</video>')
+    return f'<img class="anim" src="{card.animation}" {size} alt="skill {card.index} rollout">'
+
+
 def card_html(card: Card, discrete: bool, settings: AnimationSettings) -> str:
     """One skill's card."""
-    if card.animation is not None:
-        media = (f'<img class="anim" src="{card.animation}" width="{settings.width}" '
-                 f'height="{settings.height + _COLOR_BAR}" alt="skill {card.index} rollout">')
-    else:
-        media = '<div class="missing">no animation</div>'
+    media = animation_html(card, settings)
     return (
         f'<figure class="card" id="skill-{card.index}" data-skill="{card.index}">{media}'
         f'<img class="trajectory" src="{card.trajectory}" alt="trajectory of skill {card.index}">'
@@ -730,7 +769,7 @@ def build_gallery(
     :param model_path: the ``model.zip`` of a run folder (with the ``config.yaml`` of ``sb3-fog train``).
     :param out_dir: the folder of the page (created if missing).
     :param n_skills: evaluation skills; ``None``: the run's ``eval.n_skills``.
-    :param settings: animation frames, fps and width (default: :class:`AnimationSettings`).
+    :param settings: animation frames, fps, width and format (default: :class:`AnimationSettings`, MP4).
     :param seed: seed of the skills and resets; ``None``: the run's evaluation seed
         (:func:`sb3_fog.experiments.builders.eval_seed`).
     :param warn: called with a message when animations are missing (default: print to stderr).
@@ -819,6 +858,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=float, default=DEFAULT_FPS, help=f"animation frames per second (default {DEFAULT_FPS:g})")
     parser.add_argument("--width", type=int, default=DEFAULT_WIDTH, help=f"animation width in pixels (default {DEFAULT_WIDTH})")
     parser.add_argument("--seed", type=int, default=None, help="seed of the skills and resets (default: the run's evaluation seed)")
+    parser.add_argument(
+        "--format", choices=sorted(ANIMATION_FORMATS), default=DEFAULT_FORMAT,
+        help=f"animation format (default {DEFAULT_FORMAT}: H.264, ~1/10 of a gif's bytes; gif: an animated image)",
+    )
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -831,7 +874,7 @@ def run_command(args: argparse.Namespace) -> int:
 
     th.set_num_threads(1)  # one observation at a time: one thread is fastest on small CPUs
     out = Path(args.out) if args.out else Path(args.model).parent / "gallery"
-    settings = AnimationSettings(frames=args.frames, fps=args.fps, width=args.width)
+    settings = AnimationSettings(frames=args.frames, fps=args.fps, width=args.width, format=args.format)
     result = build_gallery(
         args.model, out, n_skills=args.skills, settings=settings, seed=args.seed,
         warn=lambda message: print(f"sb3-fog gallery: warning: {message}", file=sys.stderr),

@@ -13,8 +13,10 @@ MuJoCo renders headless through EGL (``MUJOCO_GL=egl`` unless already set). Shad
 and multisampling are switched off: they cost ~25x the render time (~60 ms to ~2 ms for a 160 x 120
 frame on a CPU) and are not needed to see what a skill does.
 
-The file type follows the suffix: ``.mp4`` needs the ``imageio-ffmpeg`` package, ``.gif`` uses
-imageio's pillow plugin.
+The file type follows the suffix: ``.mp4`` (H.264 through the ffmpeg binary of the ``imageio-ffmpeg``
+package: yuv420p, the index at the front, so that every current browser plays it as it loads) or
+``.gif`` (imageio's pillow plugin). An mp4 is ~10x smaller than a GIF of the same frames at better
+quality (``benchmarks/gallery_size.py``).
 """
 
 from __future__ import annotations
@@ -41,6 +43,13 @@ EnvSource = str | EnvSpec | Callable[[], gym.Env]
 
 DEFAULT_RENDER_KWARGS: dict[str, Any] = {"width": 160, "height": 120}
 VIDEO_SUFFIXES = (".mp4", ".gif")
+#: H.264's constant rate factor of an ``.mp4`` (0: lossless, 51: worst; +6 about halves the file).
+#: 20 (imageio's quality 6, this module's value before it was a parameter) is near transparent.
+DEFAULT_CRF = 20
+#: x264's speed / size trade-off of an ``.mp4``: "veryslow" writes ~20% fewer bytes at the same
+#: quality for ~2x the encoding time; "medium", x264's default, keeps long videos quick to write.
+DEFAULT_PRESET = "medium"
+X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 _COLOR_BAR = 4  # pixels of the skill-coloured bar above each tile
 _MAX_COLUMNS = 2
 
@@ -186,7 +195,16 @@ def _grid(tiles: list[np.ndarray], colors: np.ndarray, labels: Sequence[str] | N
     return canvas
 
 
-def _open_writer(path: Path, fps: float) -> Any:
+def open_video_writer(path: Path, fps: float, crf: int = DEFAULT_CRF, preset: str = DEFAULT_PRESET) -> Any:
+    """An imageio writer of ``path``'s type, to which frames are appended (``append_data``) and closed.
+
+    :param path: an ``.mp4`` or ``.gif`` file.
+    :param fps: frames per second.
+    :param crf: H.264's constant rate factor of an ``.mp4`` (see :data:`DEFAULT_CRF`); a GIF ignores it.
+    :param preset: x264's preset of an ``.mp4`` (one of :data:`X264_PRESETS`); a GIF ignores it.
+    :raises ImportError: an ``.mp4`` without the ``imageio-ffmpeg`` package.
+    :raises ValueError: a ``crf`` or ``preset`` x264 does not know.
+    """
     import imageio.v2 as imageio
 
     if path.suffix == ".mp4":
@@ -196,7 +214,14 @@ def _open_writer(path: Path, fps: float) -> Any:
             raise ImportError(
                 "writing .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); or write a .gif"
             ) from error
-        return imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264", quality=6)
+        if not 0 <= crf <= 51 or preset not in X264_PRESETS:
+            raise ValueError(f"need crf in 0..51 and preset in {X264_PRESETS}; got {crf}, {preset!r}")
+        # yuv420p (the only format every browser decodes) and the index (moov) before the frames, so
+        # that a browser plays the file as it arrives; quality=None, or imageio would add its own -crf.
+        return imageio.get_writer(
+            path, format="FFMPEG", mode="I", fps=fps, codec="libx264", quality=None, pixelformat="yuv420p",
+            output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
+        )
     # GIF frame durations are in milliseconds (stored in 10 ms steps); loop=0 repeats forever.
     return imageio.get_writer(path, format="GIF", mode="I", duration=1000.0 / fps, loop=0)
 
@@ -215,6 +240,8 @@ def record_skill_video(
     frame_every: int = 1,
     state_normalization: StateStatistics | None | str = "model",
     labels: Sequence[str] | None = None,
+    crf: int = DEFAULT_CRF,
+    preset: str = DEFAULT_PRESET,
 ) -> Path:
     """Roll out the first ``max_skills`` skills in lockstep and write them side by side to ``path``.
 
@@ -245,6 +272,9 @@ def record_skill_video(
         something else than in its evaluation.
     :param labels: a text per recorded skill, drawn in the corner of its tile (e.g. ``"skill 3"``, so
         that a tile can be told from the others and found in ``metrics.json``); ``None``: no text.
+    :param crf: H.264's constant rate factor of an ``.mp4`` (0 lossless to 51 worst, :data:`DEFAULT_CRF`);
+        the gallery's pages, meant to be mailed, use 25. A ``.gif`` ignores it.
+    :param preset: x264's preset of an ``.mp4`` (:data:`DEFAULT_PRESET`; the gallery uses "veryslow").
     :return: the path written.
     :raises RenderingUnavailable: when the env cannot render ``rgb_array`` frames.
     :raises RenderingBackendError: when MuJoCo's GL backend (``MUJOCO_GL``) is bogus, missing or cannot start.
@@ -287,7 +317,7 @@ def record_skill_video(
         tiles = [_frame(env) for env in envs]
         colors = skill_colors(skills, discrete=isinstance(skill_space, DiscreteSkills))
         path.parent.mkdir(parents=True, exist_ok=True)
-        writer = _open_writer(path, fps)
+        writer = open_video_writer(path, fps, crf, preset)
         writer.append_data(_grid(tiles, colors, labels))
         running = [True] * len(envs)
         step = 0
