@@ -85,7 +85,9 @@ class SandboxedScore(Score):
             except WorkerFailure as failure:
                 where = "" if failure.index is None else f" on state {failure.index} of the batch: {_show(states[failure.index])}"
                 raise ScoreError(f"score {self.name!r} {failure.reason}{where}") from None
-        if flags.any():  # flags: 1 when desirable, alpha otherwise (StateScore's reading)
+        if flags.all():  # flags: 1 when desirable, alpha otherwise (StateScore's reading); all flags is the usual case
+            values = np.where(values != 0.0, 1.0, self.alpha)
+        elif flags.any():
             values[flags] = np.where(values[flags] != 0.0, 1.0, self.alpha)
         bad = first_out_of_range(values)
         if bad is not None:  # said here in fixed words: checked_scores would print the value itself

@@ -33,6 +33,8 @@ from sb3_fog.llm import confine, runner
 from sb3_fog.llm.allowlist import BUILTINS, MODULES, VALUE_ATTRIBUTES, exception_names
 
 RUNNER = Path(runner.__file__)
+#: How long a call waits awake for its reply before it sleeps in select: about a small batch's round trip.
+SPIN_SECONDS = 200e-6
 _WARNED: set[frozenset[str]] = set()
 
 
@@ -85,9 +87,9 @@ def first_out_of_range(values: np.ndarray) -> tuple[int, str] | None:
     The words are fixed: a value the function returned could carry what it read, so messages say
     "above 1" and never the number.
     """
-    bad = ~np.isfinite(values) | (values < 0.0) | (values > 1.0)
-    if not bad.any():
+    if len(values) == 0 or (values.min() >= 0.0 and values.max() <= 1.0):  # NaN fails both comparisons
         return None
+    bad = ~np.isfinite(values) | (values < 0.0) | (values > 1.0)
     index = int(np.flatnonzero(bad)[0])
     value = float(values[index])
     kind = "NaN" if math.isnan(value) else "an infinite value" if math.isinf(value) else "a value above 1" if value > 1 else "a value below 0"
@@ -221,6 +223,8 @@ class ScoreWorker:
         self._process, self._owner, self._pending = process, os.getpid(), bytearray()
         assert process.stdin is not None
         os.set_blocking(process.stdin.fileno(), False)
+        assert process.stdout is not None
+        os.set_blocking(process.stdout.fileno(), False)
         self._finalizer = weakref.finalize(self, _stop, process, folder, self._owner)
         config = {
             "source": self.source, "function": self.function_name, "folder": folder,
@@ -366,11 +370,17 @@ class ScoreWorker:
     def _receive(self, size: int, deadline: float, stage: str, count: int = 0) -> bytes:
         assert self._process is not None and self._process.stdout is not None
         fd = self._process.stdout.fileno()
+        spin_until = time.perf_counter() + SPIN_SECONDS
         while len(self._pending) < size:  # a reply is one write: usually one read takes all of it
-            remaining = deadline - time.monotonic()
-            if remaining <= 0 or not select.select([fd], [], [], remaining)[0]:
-                self._timeout(stage, count)
-            chunk = os.read(fd, max(size - len(self._pending), 1 << 16))
+            try:  # non-blocking (set at start)
+                chunk = os.read(fd, max(size - len(self._pending), 1 << 16))
+            except BlockingIOError:
+                if time.perf_counter() < spin_until:
+                    continue  # a small batch answers within ~100 us: waiting awake saves this process a wake-up
+                remaining = deadline - time.monotonic()
+                if remaining <= 0 or not select.select([fd], [], [], remaining)[0]:
+                    self._timeout(stage, count)
+                continue
             if not chunk:
                 self._died(stage, count)
             self._pending += chunk
