@@ -330,3 +330,31 @@ def test_only_damaged_files_fall_back_other_load_errors_stop_the_resume(tmp_path
 
     with pytest.warns(CheckpointWarning, match="model_2000_steps.zip"):
         assert load_newest([newer, older], damaged, tmp_path) == ("older model", older)
+
+
+def test_the_session_log_says_which_host_and_code_trained_which_steps(killed_run, tmp_path):
+    from sb3_fog.experiments.sessions import SESSIONS_FILE, read_sessions, trained_steps
+
+    run = copy_of(killed_run, tmp_path)
+    killed = read_sessions(run)
+    # the killed session: a start at 0 and its two checkpoints, no end (steps 800-950 are trained again)
+    assert [(r["event"], r["steps"]) for r in killed] == [("start", 0), ("checkpoint", 400), ("checkpoint", 800)]
+    before = (run / SESSIONS_FILE).read_bytes()
+    report = resume(run)
+    after = (run / SESSIONS_FILE).read_bytes()
+    assert after.startswith(before)  # appended, never rewritten
+    spans = trained_steps(run)
+    assert [(first, last) for _, first, last in spans] == [(0, 800), (800, 1200)]
+    start = spans[1][0]
+    assert start["host"] and start["cpu"] and start["cores"] >= 1 and start["torch"]
+    assert start["code"]["version"] and start["code"]["path"].endswith("sb3_fog")
+    # run from this repository's checkout: the commit is recorded (None only outside a git checkout)
+    assert start["code"]["commit"] is None or len(start["code"]["commit"]) == 40
+    assert [(s["from_step"], s["to_step"]) for s in report["run"]["sessions"]] == [(0, 800), (800, 1200)]
+    assert run_state(tmp_path / "empty") is None
+    lone = tmp_path / "lone"
+    lone.mkdir()
+    (lone / SESSIONS_FILE).write_text("")
+    assert run_state(lone) == "unfinished"  # a session log alone is a run: train refuses it without resume
+    (run / SESSIONS_FILE).write_bytes(after + b'{"event": "start", "ses')  # a line cut by a crash is skipped
+    assert len(trained_steps(run)) == 2

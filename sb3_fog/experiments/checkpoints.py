@@ -28,6 +28,7 @@ import os
 import re
 import time
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -205,6 +206,7 @@ class EpochCheckpointCallback(CheckpointCallback):
     :param wall_clock_offset: wall-clock seconds of earlier sessions of this run (resumed runs).
     :param session_start: ``time.perf_counter()`` when this session began (default: now), so that the
         recorded wall-clock includes building the envs and the model.
+    :param on_save: called with the steps of each checkpoint once it is complete (the run's session log).
     :param verbose: 1 prints each save.
     """
 
@@ -216,6 +218,7 @@ class EpochCheckpointCallback(CheckpointCallback):
         save_replay_buffer: bool = True,
         wall_clock_offset: float = 0.0,
         session_start: float | None = None,
+        on_save: Callable[[int], None] | None = None,
         verbose: int = 0,
     ) -> None:
         if every < 1 or keep < 1:
@@ -227,6 +230,7 @@ class EpochCheckpointCallback(CheckpointCallback):
         self.keep = keep
         self.wall_clock_offset = wall_clock_offset
         self._session_start = time.perf_counter() if session_start is None else session_start
+        self._on_save = on_save
         self._last_save = 0
 
     def _init_callback(self) -> None:
@@ -261,6 +265,8 @@ class EpochCheckpointCallback(CheckpointCallback):
         write_json_atomically(manifest_path(folder, steps), record)
         write_json_atomically(folder / LATEST, record)
         self._prune()
+        if self._on_save is not None:
+            self._on_save(steps)
         if self.verbose >= 1:
             print(f"Checkpoint at {steps} steps in {self.save_path}")
         return Checkpoint(steps, model, buffer, wall_clock)

@@ -6,6 +6,8 @@ A run folder ``OUT`` holds::
                           state statistics recorded as numbers, which a resumed run takes over)
     tb/                   TensorBoard logs (SB3's, plus eval/* from the evaluation callback)
     checkpoints/          model + replay buffer at epoch boundaries, their manifests, latest.json
+    sessions.jsonl        appended by every session: host, CPU, code commit, the steps it started from,
+                          its checkpoints and its end (which host and code trained which steps)
     eval/                 the evaluation callback's figures and evaluations.jsonl
     model.zip             the final model
     skills.png            the final evaluation's trajectories
@@ -25,7 +27,7 @@ import hashlib
 import json
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -65,6 +67,7 @@ from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
 from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
+from sb3_fog.experiments.sessions import SESSIONS_FILE, SessionLog, trained_steps
 from sb3_fog.experiments.validation import SEED_LIMIT, budget_timesteps, validate_config
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.saved_models import load_model as load_saved_model
@@ -73,7 +76,7 @@ METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"
 EVALUATIONS_FILE = "eval/evaluations.jsonl"  # the periodic evaluations, one JSON line each
 #: What a run writes into its folder: a folder holding any of them is not taken for a new run.
-RUN_ENTRIES = (CONFIG_FILE, METRICS_FILE, "model.zip", "skills.png", "tb", "eval", "checkpoints", "error.txt")
+RUN_ENTRIES = (CONFIG_FILE, METRICS_FILE, "model.zip", "skills.png", "tb", "eval", "checkpoints", "error.txt", SESSIONS_FILE)
 
 
 def score_file_digests(kwargs: dict[str, Any], prefix: str = "score.kwargs") -> dict[str, dict[str, str]]:
@@ -275,7 +278,8 @@ def _train_locked(
         # The evaluations a killed session made after its checkpoint (all of them without one) are redone.
         _drop_evaluations_after(out / EVALUATIONS_FILE, checkpoint.timesteps if checkpoint is not None else 0)
         wall_clock_offset = checkpoint.wall_clock_s if checkpoint is not None else 0.0
-        checkpoints = _checkpoint_callback(config, out, wall_clock_offset, session_start)
+        session_log = SessionLog(out, checkpoint.timesteps if checkpoint is not None else 0)
+        checkpoints = _checkpoint_callback(config, out, wall_clock_offset, session_start, session_log.checkpoint)
         all_callbacks = [*([checkpoints] if checkpoints is not None else []), *_evaluation_callbacks(config, eval_env, out)]
         all_callbacks.extend(callbacks)
         remaining = budget - model.num_timesteps
@@ -290,6 +294,7 @@ def _train_locked(
                 # The end of learn() is an epoch boundary: a later --resume with a larger budget goes on from here.
                 checkpoints.save()
         model.save(out / "model.zip")
+        session_log.end(model.num_timesteps)
         report = _final_report(config, model, eval_env, out, budget, provenance)
     finally:
         env.close()
@@ -298,6 +303,10 @@ def _train_locked(
     report["wall_clock_s"] = wall_clock_offset + session_seconds
     report["run"]["session_wall_clock_s"] = session_seconds
     report["run"]["resumed_from"] = checkpoint.timesteps if checkpoint is not None else None
+    report["run"]["sessions"] = [
+        {"host": start["host"], "cpu": start["cpu"], "commit": start["code"]["commit"], "from_step": first, "to_step": last}
+        for start, first, last in trained_steps(out)
+    ]
     # Written last, atomically: it is what marks the run as finished.
     write_json_atomically(out / METRICS_FILE, report)
     return RunResult(out, report, trained=True)
@@ -323,7 +332,7 @@ def _model_for_session(
 
 
 def _checkpoint_callback(
-    config: ExperimentConfig, out: Path, wall_clock_offset: float, session_start: float
+    config: ExperimentConfig, out: Path, wall_clock_offset: float, session_start: float, on_save: Callable[[int], None]
 ) -> EpochCheckpointCallback | None:
     if config.checkpoint_every <= 0:
         return None
@@ -333,6 +342,7 @@ def _checkpoint_callback(
         keep=config.keep_checkpoints,
         wall_clock_offset=wall_clock_offset,
         session_start=session_start,
+        on_save=on_save,
         verbose=config.verbose,
     )
 
