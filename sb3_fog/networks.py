@@ -1,4 +1,4 @@
-"""METRA's pixel encoder and the feature extractor for ``{"pixels", "skill"}`` observations."""
+"""METRA's pixel encoder, the feature extractor for ``{"pixels", "skill"}`` observations, and layers of its MLPs."""
 
 from __future__ import annotations
 
@@ -8,6 +8,38 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 METRA_CNN_CHANNELS = (48, 96, 192, 384)
+
+
+class _SigmoidTanh(th.autograd.Function):
+    """tanh through the logistic function, with tanh's own backward (from the output: 1 - y^2)."""
+
+    @staticmethod
+    def forward(ctx: th.autograd.function.FunctionCtx, inputs: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        outputs = th.sigmoid(2.0 * inputs).mul_(2.0).sub_(1.0)
+        ctx.save_for_backward(outputs)
+        return outputs
+
+    @staticmethod
+    def backward(ctx: th.autograd.function.FunctionCtx, grad: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        (outputs,) = ctx.saved_tensors  # type: ignore[attr-defined]
+        return th.ops.aten.tanh_backward(grad, outputs)
+
+
+class FastTanh(nn.Module):
+    """``tanh(x)`` computed as ``2 sigmoid(2x) - 1``: a drop-in for ``nn.Tanh`` where PyTorch's tanh is slow.
+
+    On an AVX2 CPU (2-vCPU AMD EPYC, torch 2.14) ``th.tanh`` of a 256 x 256 batch took 218 us and
+    this 91 us; it differs from ``th.tanh`` by at most ~2e-7 (a few float32 ulps), so results are not
+    bit-identical to ``nn.Tanh``'s. Experimental: no learning check yet (``benchmarks/RESULTS.md``,
+    "The matmul floor of a 2 x 256 gradient step").
+
+    Example (METRA's actor uses tanh)::
+
+        METRA("MlpPolicy", env, policy_kwargs={"actor_activation_fn": FastTanh})
+    """
+
+    def forward(self, inputs: th.Tensor) -> th.Tensor:
+        return _SigmoidTanh.apply(inputs)
 
 
 class AutocastSequential(nn.Sequential):

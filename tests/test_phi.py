@@ -201,3 +201,36 @@ def test_pickled_phi_holds_cpu_tensors_and_loads_without_the_saved_device(monkey
     assert restored.log_lambda.device.type == "cpu" and restored.lambda_value == phi.lambda_value
     assert phi_module._available("cuda:1") == th.device("cpu")
     assert pickle.loads(pickle.dumps(restored)).lambda_value == phi.lambda_value
+
+
+def test_fast_tanh_is_tanh_within_a_few_ulps_with_tanhs_gradient():
+    from sb3_fog.networks import FastTanh
+
+    inputs = th.cat([th.randn(4096) * 3.0, th.tensor([0.0, 1e-8, -1e-8, 20.0, -20.0, 100.0, -100.0])])
+    inputs.requires_grad_(True)
+    outputs = FastTanh()(inputs)
+    assert (outputs - th.tanh(inputs)).abs().max().item() < 5e-7
+    assert outputs.min().item() >= -1.0 and outputs.max().item() <= 1.0
+    (grad,) = th.autograd.grad(outputs.sum(), inputs)
+    (reference,) = th.autograd.grad(th.tanh(inputs).sum(), inputs)
+    assert (grad - reference).abs().max().item() < 1e-6
+    doubles = th.randn(8, dtype=th.float64, requires_grad=True)
+    assert th.autograd.gradcheck(FastTanh(), (doubles,))
+
+
+def test_a_model_with_fast_tanh_trains_saves_and_loads(tmp_path):
+    import gymnasium as gym
+    from conftest import tiny_fog
+
+    from sb3_fog import METRA, FoGWrapper
+    from sb3_fog.networks import FastTanh
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2)
+    model = tiny_fog(env, algorithm=METRA, policy_kwargs={"net_arch": [16, 16], "actor_activation_fn": FastTanh})
+    assert any(isinstance(module, FastTanh) for module in model.actor.modules())
+    model.learn(160)
+    model.save(tmp_path / "model.zip")
+    loaded = METRA.load(tmp_path / "model.zip", env=env)
+    assert any(isinstance(module, FastTanh) for module in loaded.actor.modules())
+    observation, _ = env.reset(seed=0)
+    assert np.array_equal(model.predict(observation, deterministic=True)[0], loaded.predict(observation, deterministic=True)[0])
