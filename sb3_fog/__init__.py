@@ -2,6 +2,7 @@
 
 from sb3_fog import envs  # noqa: F401  (registers the sb3_fog/ env ids)
 from sb3_fog.buffers import SkillReplayBuffer
+from sb3_fog.diayn import DIAYN, GuidedDIAYN
 from sb3_fog.dodont import DoDont
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills, rollout_skills
 from sb3_fog.fog import FoG, MetraPolicy
@@ -11,12 +12,13 @@ from sb3_fog.metra import METRA
 from sb3_fog.phi import MetraPhi
 from sb3_fog.phi_training import PhiTrainingCallback, attach_phi
 from sb3_fog.scores import Score, ScoreError, StateScore
-from sb3_fog.skills import ContinuousSkills, DiscreteSkills, SkillSpace
+from sb3_fog.skills import ContinuousSkills, DiscreteSkills, GaussianSkills, SkillSpace
 from sb3_fog.wrappers import FoGWrapper, SkillObservation, SkillReward, StateScoring
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "DIAYN",
     "FRSAC",
     "DoDont",
     "LSD",
@@ -25,6 +27,8 @@ __all__ = [
     "DiscreteSkills",
     "FoG",
     "FoGWrapper",
+    "GaussianSkills",
+    "GuidedDIAYN",
     "MetraPhi",
     "MetraPolicy",
     "PhiTrainingCallback",

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.diayn import DIAYN, GuidedDIAYN
 from sb3_fog.dodont import DoDont
 from sb3_fog.envs.layout import StateLayout
 from sb3_fog.fog import FoG
@@ -26,6 +27,8 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
     "fog": FoG,
     "metra": METRA,
     "lsd": LSD,
+    "diayn": DIAYN,
+    "guided_diayn": GuidedDIAYN,
     "dodont": DoDont,
     "fr_sac": FRSAC,
     "sac": SAC,

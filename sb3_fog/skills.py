@@ -4,6 +4,8 @@ METRA (and so FoG) draws one skill per trajectory. Two kinds exist:
 
 * continuous skills: ``z ~ N(0, I)`` normalised to the unit sphere; the policy and the reward see
   the same vector;
+* Gaussian skills (:class:`GaussianSkills`): ``z ~ N(0, I)`` as drawn, not normalised, as the
+  official METRA code runs DIAYN and DADS (``--unit_length 0``);
 * discrete skills: the policy and the critics see a one-hot vector, but the intrinsic reward uses
   the *centred* one-hot (+1 for the active skill, ``-1/(D-1)`` for the others), as the official
   METRA code does. The centring makes the D reward directions sum to zero, so no skill is rewarded
@@ -153,6 +155,35 @@ class DiscreteSkills(SkillSpace):
         return vector
 
 
-def make_skill_space(dim: int, discrete: bool = False) -> SkillSpace:
-    """Build the skill space METRA uses for ``dim`` and ``discrete``."""
-    return DiscreteSkills(dim) if discrete else ContinuousSkills(dim)
+class GaussianSkills(ContinuousSkills):
+    """Skills ``z ~ N(0, I_D)``, not normalised: the skills of the official METRA code with
+    ``--unit_length 0`` (its DIAYN and DADS runs, ``METRA._get_train_trajectories_kwargs``); evaluated
+    on fresh draws as its ``_evaluate_policy`` does.
+
+    Example::
+
+        >>> skills = GaussianSkills(2)
+        >>> skills.sample(np.random.default_rng(0)).shape
+        (2,)
+    """
+
+    @property
+    def observation_space(self) -> spaces.Box:
+        return spaces.Box(-np.inf, np.inf, shape=(self.dim,), dtype=np.float32)
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return rng.standard_normal(self.dim).astype(np.float32)
+
+    def evaluation_skills(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return rng.standard_normal((n, self.dim)).astype(np.float32)
+
+    def validate(self, skill: np.ndarray) -> np.ndarray:
+        return self._as_vector(skill)
+
+
+def make_skill_space(dim: int, discrete: bool = False, unit_length: bool = True) -> SkillSpace:
+    """Build the skill space METRA uses for ``dim`` and ``discrete``; ``unit_length=False`` gives
+    continuous skills as drawn from ``N(0, I)`` (:class:`GaussianSkills`, the code's DIAYN / DADS)."""
+    if discrete:
+        return DiscreteSkills(dim)
+    return ContinuousSkills(dim) if unit_length else GaussianSkills(dim)

@@ -61,6 +61,7 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             _make_base(config),
             skill_dim=env.skill_dim,
             discrete=env.discrete,
+            unit_length=env.unit_length,
             score=score,
             score_every=env.score_every,
             score_key=env.score_key,
@@ -113,7 +114,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     env = config.env
     scoring = score if config.eval.with_score else None
     if config.method in SKILL_METHODS:
-        skills = make_skill_space(env.skill_dim, env.discrete)
+        skills = make_skill_space(env.skill_dim, env.discrete, env.unit_length)
     else:
         skills = make_skill_space(1)
     base = _make_base(config)

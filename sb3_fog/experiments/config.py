@@ -290,6 +290,8 @@ class EnvConfig:
     :param kwargs: ``gym.make`` arguments (e.g. ``max_episode_steps``).
     :param skill_dim: D, the number of skill dimensions (FR-SAC: ignored).
     :param discrete: one-hot skills instead of unit-sphere ones.
+    :param unit_length: continuous skills on the unit sphere (METRA); ``false``: drawn from ``N(0, I)``
+        and left so, as the METRA code runs DIAYN (``--unit_length 0``).
     :param score_every: N: score every N-th state and hold it for the N-1 after (paper: N = 2).
     :param score_key: score ``info[score_key]`` instead of the observation (e.g. ``frames`` on
         ``sb3_fog/HalfCheetahFrames-v0``: DoDont's frame classifier with a state policy).
@@ -312,6 +314,7 @@ class EnvConfig:
     kwargs: dict[str, Any] = field(default_factory=dict)
     skill_dim: int = 2
     discrete: bool = False
+    unit_length: bool = True
     score_every: int = 1
     score_key: str | None = None
     state_normalization: str | dict[str, Any] | None = None

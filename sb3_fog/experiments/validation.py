@@ -82,6 +82,7 @@ _MANAGED_WRAPPER_ARGS = (
     "env",
     "skill_dim",
     "discrete",
+    "unit_length",
     "score",
     "score_every",
     "score_key",

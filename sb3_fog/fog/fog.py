@@ -10,10 +10,42 @@ import torch as th
 # class; they stay importable from this module.
 from sb3_fog.metra.metra import METRA, Samples, frozen, polyak_update_all, skill_space_of
 
-__all__ = ["FoG", "Samples", "frozen", "polyak_update_all", "skill_space_of"]
+__all__ = ["FoG", "Samples", "ScoreGuidance", "frozen", "polyak_update_all", "skill_space_of"]
 
 
-class FoG(METRA):
+class ScoreGuidance:
+    """FoG's re-weighting, for any METRA-family method: mix it in before the method's class
+    (``class FoG(ScoreGuidance, METRA)``, ``class GuidedDIAYN(ScoreGuidance, DIAYN)``).
+
+    It overrides the two hooks of :meth:`sb3_fog.METRA.train` through which the score enters, and
+    nothing else, so every guided method re-weights the same way:
+
+    - :meth:`transition_scores`: the relabelled reward becomes ``f(s') r`` (FoG eq. 6), ``r`` the
+      method's own reward (METRA's ``(phi(s') - phi(s))^T z``, DIAYN's ``log q(z|s') - log p(z)``);
+      an f = 0 transition is paid 0;
+    - :meth:`phi_objective_weights`: the representation's objective weighs each transition's reward
+      term by f(s') (appendix A, eq. ``dsd_fog_1``: the supremum over pi AND phi of the re-weighted
+      objective), unless ``weighted_phi_objective=False``.
+
+    :param weighted_phi_objective: re-weight the representation's objective by the scores too
+        (the paper's); ``False``: only the policy's reward sees f (an ablation).
+    Every other argument is passed on to the method's class.
+    """
+
+    def __init__(self, policy: Any, env: Any, *args: Any, weighted_phi_objective: bool = True, **kwargs: Any) -> None:
+        self.weighted_phi_objective = weighted_phi_objective
+        super().__init__(policy, env, *args, **kwargs)  # type: ignore[call-arg]
+
+    def transition_scores(self, batch: Samples) -> th.Tensor:
+        """f(s') of each sampled transition, shape ``(B,)``: the score stored with it."""
+        return batch.scores.squeeze(-1)
+
+    def phi_objective_weights(self, batch: Samples) -> th.Tensor | None:
+        """f(s') with ``weighted_phi_objective`` (the paper's objective), else ``None`` (the method's own)."""
+        return self.transition_scores(batch) if self.weighted_phi_objective else None
+
+
+class FoG(ScoreGuidance, METRA):
     """Foundation-model Guided skill discovery (FoG): :class:`sb3_fog.METRA` with every transition
     re-weighted by its score f(s') in [0, 1], as faithful to the official code.
 
@@ -45,24 +77,8 @@ class FoG(METRA):
         trains phi on METRA's unweighted objective and only the policy sees f (an ablation; the
         variant sb3_fog ran before 2026-12-16).
     Every other parameter (keyword or positional after ``env``) and every default is
-    :class:`sb3_fog.METRA`'s.
+    :class:`sb3_fog.METRA`'s. The re-weighting itself is :class:`ScoreGuidance`'s, which other methods
+    of the family share (:class:`sb3_fog.GuidedDIAYN`).
     """
 
-    def __init__(
-        self,
-        policy: Any,
-        env: Any,
-        *args: Any,
-        weighted_phi_objective: bool = True,
-        **kwargs: Any,
-    ) -> None:
-        self.weighted_phi_objective = weighted_phi_objective
-        super().__init__(policy, env, *args, **kwargs)
 
-    def transition_scores(self, batch: Samples) -> th.Tensor:
-        """f(s') of each sampled transition, shape ``(B,)``: the score stored with it."""
-        return batch.scores.squeeze(-1)
-
-    def phi_objective_weights(self, batch: Samples) -> th.Tensor | None:
-        """f(s') with ``weighted_phi_objective`` (the paper's objective), else ``None`` (METRA's)."""
-        return self.transition_scores(batch) if self.weighted_phi_objective else None

@@ -1,7 +1,7 @@
 """METRA (Park et al., 2024): skill discovery with a temporal-distance phi, as a SB3 ``SAC`` subclass.
 
-The whole algorithm lives here; :class:`sb3_fog.FoG` (METRA + a score), :class:`sb3_fog.LSD` and
-:class:`sb3_fog.DoDont` subclass it and change what their papers change.
+The whole algorithm lives here; :class:`sb3_fog.FoG` (METRA + a score), :class:`sb3_fog.LSD`,
+:class:`sb3_fog.DIAYN` and :class:`sb3_fog.DoDont` subclass it and change what their papers change.
 """
 
 from __future__ import annotations
@@ -156,6 +156,8 @@ class METRA(SAC):
         "MlpPolicy": MetraPolicy,
         "MultiInputPolicy": MetraMultiInputPolicy,
     }
+    #: the representation's class, built in :meth:`_setup_model` (with :meth:`_phi_kwargs` on top); DIAYN's differs
+    phi_class: ClassVar[type[MetraPhi]] = MetraPhi
 
     def __init__(
         self,
@@ -376,7 +378,7 @@ class METRA(SAC):
             self.policy_kwargs = {**self.policy_kwargs, "features_extractor_kwargs": extractor_kwargs}
         super()._setup_model()
         phi_learning_rate, dual_learning_rate = self._phi_learning_rates(1.0)
-        self.phi = MetraPhi(
+        self.phi = self.phi_class(
             state_shape=self.state_shape,
             skill_dim=self.skill_space.dim,
             net_arch=tuple(self.phi_net_arch),
@@ -403,7 +405,7 @@ class METRA(SAC):
         return super()._sample_action(0 if self.sample_policy_at_warmup else learning_starts, action_noise, n_envs)
 
     def _phi_kwargs(self) -> dict[str, Any]:
-        """Extra :class:`MetraPhi` arguments; LSD overrides this."""
+        """Extra arguments of :attr:`phi_class`; LSD and DIAYN override this."""
         return {}
 
     @property

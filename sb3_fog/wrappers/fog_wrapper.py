@@ -15,7 +15,7 @@ from sb3_fog.envs.statistics import StateStatistics, preset_statistics
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores.base import Score
-from sb3_fog.skills import DiscreteSkills, SkillSpace, make_skill_space
+from sb3_fog.skills import DiscreteSkills, GaussianSkills, SkillSpace, make_skill_space
 from sb3_fog.wrappers.skill_observation import SkillObservation
 from sb3_fog.wrappers.skill_reward import SkillReward
 from sb3_fog.wrappers.state_normalization import StateNormalization
@@ -56,6 +56,8 @@ class FoGWrapper(SkillReward):
         gets METRA's CNN).
     :param skill_dim: D, the number of skill dimensions.
     :param discrete: one-hot skills (centred in the reward) instead of unit-sphere ones.
+    :param unit_length: continuous skills on the unit sphere (METRA); ``False`` draws them from
+        ``N(0, I)`` and leaves them so (:class:`sb3_fog.skills.GaussianSkills`, the METRA code's DIAYN).
     :param score: the score f(s') of reached states; ``None`` for plain METRA.
     :param score_every: N: score every N-th state and hold it for the N-1 after.
     :param score_key: score ``info[score_key]`` instead of the observation (e.g. ``"frames"`` of
@@ -93,6 +95,7 @@ class FoGWrapper(SkillReward):
         env: gym.Env,
         skill_dim: int = 2,
         discrete: bool = False,
+        unit_length: bool = True,
         score: Score | None = None,
         score_every: int = 1,
         score_key: str | None = None,
@@ -115,7 +118,7 @@ class FoGWrapper(SkillReward):
         # Recorded so that gymnasium can rebuild the whole stack (env checker, env.spec); taken first.
         arguments = {name: value for name, value in locals().items() if name not in ("self", "env", "__class__")}
         gym.utils.RecordConstructorArgs.__init__(self, **arguments, _disable_deepcopy=True)
-        skills = skills if skills is not None else make_skill_space(skill_dim, discrete)
+        skills = skills if skills is not None else make_skill_space(skill_dim, discrete, unit_length)
         self._given_env = env  # what env.spec builds on: the inner wrappers are FoGWrapper's own
         inner: gym.Env = env
         if score is not None:
@@ -170,8 +173,9 @@ class FoGWrapper(SkillReward):
         skills = kwargs["skills"]
         if skills is not None:
             discrete = isinstance(skills, DiscreteSkills)
-            if make_skill_space(skills.dim, discrete) == skills:
-                kwargs.update(skill_dim=skills.dim, discrete=discrete, skills=None)
+            unit_length = not isinstance(skills, GaussianSkills)
+            if make_skill_space(skills.dim, discrete, unit_length) == skills:
+                kwargs.update(skill_dim=skills.dim, discrete=discrete, unit_length=unit_length, skills=None)
         statistics = kwargs["state_normalization"]
         if isinstance(statistics, StateStatistics):
             kwargs["state_normalization"] = {"mean": list(statistics.mean), "std": list(statistics.std)}
