@@ -1,9 +1,12 @@
 # Paper section 4.2 (figure "flip"), baseline FR-SAC: SAC rewarded with CLIP's softmax score
 # (eq. softmax) on pixel Cheetah, with the paper's FR-SAC texts ("... is running normally" vs
 # "... flips over", desirable first). One policy, no skills: the env is ScoreReward, not FoGWrapper;
-# it is evaluated on the same 48 rollouts (its policy ignores the skill). SB3's CnnPolicy (NatureCNN);
-# one gradient step per env step (SB3's SAC schedule, as FR-SAC reuses SAC); METRA's other settings.
-# The same env-step budget as FoG's.
+# it is evaluated on the same 48 rollouts (its policy ignores the skill). The paper's FR-SAC is the
+# FoG code with one skill, so METRA's settings throughout: METRA's CNN in every network (FRSAC's
+# CnnPolicy), METRA's epoch of 8 trajectories then 200 gradient steps (pixel FoG's schedule, its 8
+# envs x 200 steps here 8 episodes of one env), warm-up with the initial policy and the last step of
+# a trajectory stored as terminal (FRSAC's defaults). The same env-step budget as FoG's. Before
+# issue 34 this config took SB3's NatureCNN and one gradient step per env step (8x FoG's updates).
 #
 # Profiles (pick one: the base has no budget):
 #   paper  3.2M env steps (FoG's 2,000 epochs x 1,600) on a GPU. The buffer stores each frame once
@@ -32,8 +35,9 @@ algo_kwargs:
   batch_size: 256
   buffer_size: 300000
   learning_starts: 10000
-  optimize_memory_usage: true
-  replay_buffer_kwargs: {handle_timeout_termination: false}
+  train_freq: [8, episode]  # METRA's epoch: 8 trajectories of 200 steps
+  gradient_steps: 200       # METRA's (and pixel FoG's) for pixels
+  optimize_memory_usage: true  # FRSAC stores the last step as terminal, which this needs
   gamma: 0.99
   tau: 0.005
   ent_coef: auto_0.01

@@ -94,6 +94,26 @@ class MetraCNN(nn.Module):
             return int(self(th.zeros(1, *frame_shape, dtype=th.uint8)).shape[1])
 
 
+class PixelExtractor(BaseFeaturesExtractor):
+    """SB3 features extractor for plain pixel observations ``Box(uint8, (C, H, W))``: ``MetraCNN(pixels)``.
+
+    The encoder of :class:`sb3_fog.metra.policies.MetraCnnPolicy` (FR-SAC on pixels: METRA's CNN
+    with no skill to append). One per network, as :class:`PixelSkillExtractor`.
+
+    :param observation_space: the frames, channels first (SB3 transposes channels-last images).
+    :param channels: the conv widths.
+    :param bf16: the CNN under bf16 autocast (:class:`MetraCNN`).
+    """
+
+    def __init__(self, observation_space: gym.spaces.Box, channels: tuple[int, ...] = METRA_CNN_CHANNELS, bf16: bool = False) -> None:
+        cnn = MetraCNN(observation_space.shape[0], channels, bf16=bf16)
+        super().__init__(observation_space, features_dim=cnn.output_dim(observation_space.shape))
+        self.cnn = cnn
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return self.cnn(observations)
+
+
 class PixelSkillExtractor(BaseFeaturesExtractor):
     """SB3 features extractor for FoGWrapper's pixel observations: ``[MetraCNN(pixels), skill]``.
 

@@ -8,6 +8,7 @@ from test_pixel_fog import MovingSquare, tiny_pixel_model
 
 from sb3_fog import FoGWrapper
 from sb3_fog.dodont import (
+    PAPER_LABEL_ACCURACY,
     DoDont,
     InstructionScore,
     frame_pairs,
@@ -82,6 +83,9 @@ def test_dodont_uses_the_instruction_score_in_the_reward(trained, tmp_path):
     batch = model.replay_buffer.sample(16)
     rewards, scores = model.relabel_rewards(batch)
     th.testing.assert_close(scores, 2.0 * batch.scores[:, 0])
+    # phi trains on the objective re-weighted by the same network, as FoG's (issue 34)
+    assert model.weighted_phi_objective
+    th.testing.assert_close(model.phi_objective_weights(batch), scores)
     assert float(batch.scores.min()) >= 0.0 and float(batch.scores.max()) <= 1.0
     model.save(tmp_path / "dodont")
     assert DoDont.load(tmp_path / "dodont", device="cpu").instruction_coefficient == 2.0
@@ -125,6 +129,40 @@ def test_relabelling_by_given_verdicts_moves_exactly_those_pairs():
     assert (result.moved_to_dont, result.moved_to_do) == (1, 1) and result.accuracy == pytest.approx(5 / 7)
     with pytest.raises(ValueError, match="one verdict per pair"):
         relabel_pairs(do_pairs, dont_pairs, do_ok=[True], dont_bad=[False, True, False])
+
+
+def test_relabelling_keeps_each_verdict_with_the_asked_accuracy():
+    # DoDont+ as the paper has it: labels about 70% right, not the judge's verdicts as they are
+    pairs = np.arange(2000)[:, None]
+    do_ok, dont_bad = np.ones(1000, bool), np.zeros(1000, bool)
+    clean = relabel_pairs(pairs[:1000], pairs[1000:], do_ok, dont_bad)
+    assert clean.label_accuracy == 1.0 and clean.moved_to_do + clean.moved_to_dont == 0
+    noisy = relabel_pairs(pairs[:1000], pairs[1000:], do_ok, dont_bad, label_accuracy=PAPER_LABEL_ACCURACY, seed=0)
+    assert noisy.label_accuracy == pytest.approx(0.7, abs=0.03)
+    assert noisy.accuracy == pytest.approx(noisy.label_accuracy)  # here the judge agrees with every video
+    assert (noisy.moved_to_dont + noisy.moved_to_do) / 2000 == pytest.approx(1 - noisy.label_accuracy)
+    again = relabel_pairs(pairs[:1000], pairs[1000:], do_ok, dont_bad, label_accuracy=0.7, seed=0)
+    np.testing.assert_array_equal(again.do_pairs, noisy.do_pairs)  # seeded
+    with pytest.raises(ValueError, match="label_accuracy"):
+        relabel_pairs(pairs[:1000], pairs[1000:], do_ok, dont_bad, label_accuracy=1.5)
+
+
+def test_dodont_plus_command_relabels_at_the_papers_accuracy_and_reports_it(tmp_path):
+    from sb3_fog.dodont import load_instruction_network
+    from sb3_fog.dodont.__main__ import main
+
+    # synthetic videos whose recorded verdicts are right: "do" squares move right, "don't" left
+    for name, direction, ok in (("do", +1, 1.0), ("dont", -1, 0.0)):
+        videos = [square_video(direction, seed=20 * (direction > 0) + s) for s in range(8)]
+        arrays = {f"episode_{i}": video for i, video in enumerate(videos)}
+        arrays.update({f"scores_{i}": np.full(len(video) - 1, ok, np.float32) for i, video in enumerate(videos)})
+        np.savez_compressed(tmp_path / f"{name}.npz", **arrays)
+    main(["train", "--do", str(tmp_path / "do.npz"), "--dont", str(tmp_path / "dont.npz"), "--relabel-recorded",
+          "--max-steps", "3", "--batch-size", "16", "--no-progress", "--out", str(tmp_path / "plus.pt")])
+    relabelling = load_instruction_network(tmp_path / "plus.pt")[1]["metadata"]["relabelling"]
+    assert relabelling["label_accuracy_asked"] == PAPER_LABEL_ACCURACY  # the default
+    assert relabelling["label_accuracy"] == pytest.approx(0.7, abs=0.1)  # of 192 labels
+    assert 0.0 <= relabelling["network_accuracy"] <= 1.0
 
 
 @pytest.mark.parametrize("method", ["dodont", "dodont_plus"])  # DoDont+ differs only in its network's data
@@ -174,11 +212,12 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
     assert info["report"]["steps"] == 2 and info["metadata"]["do"] == [str(tmp_path / "do.npz")]
     # videos of several sources: every file's episodes are used
     with pytest.raises(SystemExit, match=r"left 1200 'do' and 0 'don't' pairs \(moved 800 to 'do'"):
-        main([*arguments[:4], str(tmp_path / "do.npz"), *arguments[4:], "--relabel-score", "pixel_cheetah_left_floor"])
+        main([*arguments[:4], str(tmp_path / "do.npz"), *arguments[4:], "--relabel-score", "pixel_cheetah_left_floor",
+              "--label-accuracy", "1"])
     # DoDont+: random-action videos stay near x = 0, on the green floor, so the stand-in score calls
     # every pair "do" and nothing is left to learn from: a clear stop, not a crash in training
     with pytest.raises(SystemExit, match=r"left 800 'do' and 0 'don't' pairs \(moved 400 to 'do'"):
-        main([*arguments, "--relabel-score", "pixel_cheetah_left_floor"])
+        main([*arguments, "--relabel-score", "pixel_cheetah_left_floor", "--label-accuracy", "1"])
     with pytest.raises(SystemExit):
         main(["record", "--env", "sb3_fog/HalfCheetahFrames-v0", "--out", str(tmp_path / "x.npz")])
     # the score picks the episodes: random actions keep the cheetah upright, so none is "undesirable"
@@ -189,7 +228,7 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
     # the picking score's verdict on every reached state is stored, for DoDont+ without CLIP
     assert load_episodes(tmp_path / "upright.npz", "scores")[0].tolist() == [1.0] * 200
     upright = ["train", "--do", str(tmp_path / "upright.npz"), "--dont", str(tmp_path / "upright.npz"),
-               "--relabel-recorded", "--out", str(tmp_path / "plus.pt")]
+               "--relabel-recorded", "--label-accuracy", "1", "--out", str(tmp_path / "plus.pt")]
     with pytest.raises(SystemExit, match=r"by the scores stored by record left 400 'do' and 0 'don't' pairs \(moved 200 to 'do'"):
         main(upright)
     with pytest.raises(SystemExit, match="no scores arrays.*record with --keep-score"):

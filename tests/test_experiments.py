@@ -356,6 +356,8 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
     assert report["run"]["score_files"] == {}  # no score file, or no score at all (METRA, LSD)
     model = METHODS[method].load(run / "model.zip", device="cpu")
     assert type(model) is METHODS[method]
+    if method == "metra_plus":  # phi on the re-weighted objective, as FoG's (issue 34)
+        assert model.weighted_phi_objective
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
 
 

@@ -98,4 +98,19 @@ def test_metra_plus_halfcheetah_score():
     states = np.zeros((4, 18))
     states[:, 9] = [0.0, 5.0, -20.0, 20.0]  # x velocity
     states[:, 2] = [0.0, 0.0, 0.0, np.pi]  # the last one is upside down
-    np.testing.assert_allclose(halfcheetah_run_minus_flip()(states), [0.5, 0.75, 1.0, 0.5])
+    # the paper's r_run - r_flip clipped to [0, 1], DMC's forward-only run reward
+    np.testing.assert_allclose(halfcheetah_run_minus_flip()(states), [0.0, 0.5, 0.0, 0.0])
+    # the old rescaled score the committed METRA+ results trained with
+    np.testing.assert_allclose(halfcheetah_run_minus_flip(rescaled=True)(states), [0.5, 0.75, 1.0, 0.5])
+
+
+def test_metra_plus_score_pays_a_fast_flip_nothing_and_running_upright_most():
+    from sb3_fog.scores import halfcheetah_run_minus_flip
+
+    still_upright, flipped_fast, running_upright = np.zeros((3, 18))
+    flipped_fast[[2, 9]] = [np.pi, 10.0]
+    running_upright[9] = 10.0
+    score = halfcheetah_run_minus_flip()
+    assert score(flipped_fast[None])[0] == 0.0  # the rescaled score paid it 0.5, as much as standing upright
+    assert score(still_upright[None])[0] == 0.0 < score(running_upright[None])[0] == 1.0
+    assert score.name == "halfcheetah_run_minus_flip"

@@ -120,7 +120,7 @@ def test_metra_plus_score_reads_the_x_velocity_where_gymnasiums_halfcheetah_keep
     env.reset(seed=0)
     cheetah = env.unwrapped
     qvel = cheetah.init_qvel.copy()
-    qvel[0] = 20.0  # running fast, upright: (1 - 0 + 1) / 2
+    qvel[0] = 20.0  # running forward fast, upright: r_run - r_flip = 1 - 0
     cheetah.set_state(cheetah.init_qpos.copy(), qvel)
     obs, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
     assert abs(obs[8]) > 10.0 and info["score"] == pytest.approx(1.0)

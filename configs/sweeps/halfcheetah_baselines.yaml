@@ -1,7 +1,10 @@
 # The paper's Figure 4 comparison on state HalfCheetah "do not flip over", the methods that need
-# nothing but a config: FoG, METRA, METRA+ (METRA's reward times (r_run - r_flip) rescaled to
-# [0, 1]), LSD, FR-SAC (SAC on the not-flipped score as reward, METRA's schedule for the same
-# number of gradient steps). DoDont and DoDont+ need demonstration videos and a trained instruction
+# nothing but a config: FoG, METRA, METRA+ (METRA's reward times the paper's r_run - r_flip clipped
+# to [0, 1], phi re-weighted as FoG's), LSD, FR-SAC (SAC on the not-flipped score as reward, METRA's
+# schedule for the same number of gradient steps, METRA's warm-up and terminal last step: FRSAC's
+# defaults). Issue 34 changed METRA+'s score (it was (r_run - r_flip + 1) / 2, speed either way:
+# `score.kwargs.rescaled: true`) and FR-SAC's warm-up and last step; the committed results of both
+# ran before that. DoDont and DoDont+ need demonstration videos and a trained instruction
 # network first: docs/experiments.md, "DoDont on HalfCheetah". 3 seeds at the cpu profile with
 # `--set epochs=1000`; FoG and METRA share their folders' names with sweeps/halfcheetah_noflip.yaml,
 # so pointing both at one --out reuses finished runs (copy benchmarks/results/halfcheetah_noflip/

@@ -11,7 +11,11 @@
 # steps) and 2 of the seed-0 LSD model (on its back in place: 95%), from the halfcheetah_baselines
 # sweep (any models with such skills do: the FoG paper took its videos from FoG agents). DoDont+
 # relabels the frame pairs by the "not flipped" state score stored at recording (CLIP's stand-in:
-# no CLIP weights here). Batch 256 instead of DoDont's 1024 (a CPU step at 1024 took ~5 s).
+# no CLIP weights here), each verdict kept with probability 0.7 (train --label-accuracy, the paper's
+# ~70% right labels). Batch 256 instead of DoDont's 1024 (a CPU step at 1024 took ~5 s). Since issue
+# 34 DoDont's phi trains on the re-weighted objective, as FoG's; the committed DoDont / DoDont+ results
+# ran before that (phi unweighted: algo_kwargs.weighted_phi_objective: false; clean relabelling:
+# --label-accuracy 1).
 # Seeds 1 and 2 got new networks (the models above were lost): their commands and reports are in
 # benchmarks/results/halfcheetah_noflip/dodont_networks_seed{1,2}.json; each run's metrics.json
 # records the SHA-256 of the network it read (run.score_files; seed 2 on).

@@ -1,9 +1,11 @@
 """DoDont and DoDont+ (the paper's demonstration-guided baselines)."""
 
 from sb3_fog.dodont.dodont import (
+    PAPER_LABEL_ACCURACY,
     Demonstration,
     DoDont,
     Relabelled,
+    judge_verdicts,
     record_demonstrations,
     relabel_demonstrations,
     relabel_pairs,
@@ -22,6 +24,7 @@ from sb3_fog.dodont.instruction import (
 )
 
 __all__ = [
+    "PAPER_LABEL_ACCURACY",
     "Demonstration",
     "DoDont",
     "InstructionNetwork",
@@ -29,6 +32,7 @@ __all__ = [
     "Relabelled",
     "TrainingReport",
     "frame_pairs",
+    "judge_verdicts",
     "load_instruction_network",
     "make_instruction_score",
     "pair_accuracy",

@@ -13,6 +13,8 @@ network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` sco
         --out demos/instruction_plus.pt
     # ... or by the state score that picked the episodes (stored by record --keep-score)
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-recorded --out demos/instruction_plus.pt
+    # either judge's labels are kept with probability --label-accuracy (default 0.7, the paper's CLIP
+    # labels) and flipped otherwise; the report gives the labels' and the network's accuracy by the judge
     # videos of several models: several files after --do / --dont
     python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont_a.npz demos/dont_b.npz --out demos/instruction.pt
 """
@@ -28,8 +30,8 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.cli_errors import reported_errors
-from sb3_fog.dodont.dodont import record_demonstrations, relabel_demonstrations, relabel_pairs
-from sb3_fog.dodont.instruction import frame_pairs, save_instruction_network, train_instruction_network
+from sb3_fog.dodont.dodont import PAPER_LABEL_ACCURACY, judge_verdicts, record_demonstrations, relabel_pairs
+from sb3_fog.dodont.instruction import frame_pairs, pair_accuracy, save_instruction_network, train_instruction_network
 from sb3_fog.experiments.config import ScoreConfig
 from sb3_fog.experiments.registry import build_score
 
@@ -91,23 +93,32 @@ def record(args: argparse.Namespace) -> dict:
             "candidates": candidates, "keep": args.keep, "scores": args.keep_score}
 
 
+def judged_pairs(
+    args: argparse.Namespace, do_episodes: list[np.ndarray], dont_episodes: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]:
+    """The frame pairs of the "do" and "don't" videos, the judge's clean verdict on each and its name."""
+    do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
+    if args.relabel_score:
+        score = build_score(ScoreConfig(name=args.relabel_score))
+        return do_pairs, dont_pairs, judge_verdicts(do_pairs, score), judge_verdicts(dont_pairs, score), args.relabel_score
+    try:
+        do_scores, dont_scores = load_episodes(args.do, "scores"), load_episodes(args.dont, "scores")
+    except ValueError as error:
+        raise SystemExit(f"{error}: record with --keep-score to store them") from error
+    return do_pairs, dont_pairs, np.concatenate(do_scores) > 0.5, np.concatenate(dont_scores) > 0.5, "the scores stored by record"
+
+
 def train(args: argparse.Namespace) -> dict:
     do_episodes, dont_episodes = load_episodes(args.do), load_episodes(args.dont)
     metadata: dict = {"do": [str(path) for path in args.do], "dont": [str(path) for path in args.dont]}
     if args.relabel_score and args.relabel_recorded:
         raise SystemExit("relabel by --relabel-score or by --relabel-recorded, not both")
-    if args.relabel_score or args.relabel_recorded:
-        if args.relabel_score:
-            judge = args.relabel_score
-            relabelled = relabel_demonstrations(do_episodes, dont_episodes, build_score(ScoreConfig(name=judge)))
-        else:
-            judge = "the scores stored by record"
-            try:
-                do_scores, dont_scores = load_episodes(args.do, "scores"), load_episodes(args.dont, "scores")
-            except ValueError as error:
-                raise SystemExit(f"{error}: record with --keep-score to store them") from error
-            relabelled = relabel_pairs(frame_pairs(do_episodes), frame_pairs(dont_episodes),
-                                       np.concatenate(do_scores) > 0.5, np.concatenate(dont_scores) > 0.5)
+    relabelling = args.relabel_score or args.relabel_recorded
+    if relabelling:
+        do_pairs, dont_pairs, do_ok, dont_bad, judge = judged_pairs(args, do_episodes, dont_episodes)
+        relabelled = relabel_pairs(do_pairs, dont_pairs, do_ok, dont_bad, label_accuracy=args.label_accuracy, seed=args.seed)
+        # what the network is measured against afterwards: the judge's clean verdicts
+        judged, verdicts = np.concatenate([do_pairs, dont_pairs]), np.concatenate([do_ok, dont_bad])
         do_pairs, dont_pairs = relabelled.do_pairs, relabelled.dont_pairs
         if len(do_pairs) == 0 or len(dont_pairs) == 0:
             raise SystemExit(
@@ -120,6 +131,8 @@ def train(args: argparse.Namespace) -> dict:
             "accuracy": relabelled.accuracy,
             "moved_to_dont": relabelled.moved_to_dont,
             "moved_to_do": relabelled.moved_to_do,
+            "label_accuracy_asked": args.label_accuracy,
+            "label_accuracy": relabelled.label_accuracy,
         }
     else:
         do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
@@ -127,6 +140,8 @@ def train(args: argparse.Namespace) -> dict:
         do_pairs, dont_pairs, target_accuracy=args.target_accuracy, batch_size=args.batch_size,
         max_steps=args.max_steps, device=args.device, seed=args.seed, progress_bar=not args.no_progress,
     )
+    if relabelling:  # DoDont+: how right the network is by the judge (the paper's ~70%), not by its noisy labels
+        metadata["relabelling"]["network_accuracy"] = pair_accuracy(network, judged, verdicts)
     save_instruction_network(network, args.out, report, **metadata)
     return {"out": str(args.out), "steps": report.steps, "accuracy": report.accuracy,
             "reached_target": report.reached_target, **metadata}
@@ -157,6 +172,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--relabel-score", default=None, help="DoDont+: relabel pairs by this ready score of the reached frame")
     tr.add_argument("--relabel-recorded", action="store_true",
                     help="DoDont+ with the state scores that record --keep-score stored as the judge (CLIP's stand-in)")
+    tr.add_argument("--label-accuracy", type=float, default=PAPER_LABEL_ACCURACY,
+                    help="DoDont+: keep each of the judge's labels with this probability, flip it otherwise (default "
+                         f"{PAPER_LABEL_ACCURACY:g}: the paper's CLIP labels are about 70%% right; 1: the judge's verdicts as "
+                         "they are, e.g. a real CLIP, or the clean relabelling of the committed DoDont+ results)")
     tr.add_argument("--target-accuracy", type=float, default=0.97)
     tr.add_argument("--batch-size", type=int, default=1024)
     tr.add_argument("--max-steps", type=int, default=5000)

@@ -27,9 +27,12 @@ class DoDont(FoG):
     paper's setting); for state policies, score frames rendered beside the state.
 
     :param instruction_coefficient: the scale of the instruction network's output.
-    :param weighted_phi_objective: re-weight phi's objective by the instruction network too, as FoG
-        does. Off by default: DoDont's results in ``benchmarks/RESULTS.md`` were trained with phi on
-        METRA's unweighted objective, and we have not checked which DoDont's own code does.
+    :param weighted_phi_objective: re-weight phi's objective by the (scaled) instruction network too,
+        as FoG does (the default since issue 34). DoDont uses the network as the distance of
+        distance-maximising skill discovery, and as for FoG (the FoG paper's appendix A) the
+        objective with that distance is a supremum over pi and phi of the re-weighted
+        ``p(s, s') (phi(s') - phi(s))^T z``: phi trains on it as the policy does. ``False`` trains phi
+        on METRA's unweighted objective, as DoDont's committed results in ``benchmarks/RESULTS.md`` did.
     Other parameters are :class:`sb3_fog.FoG`'s (so :class:`sb3_fog.METRA`'s).
     """
 
@@ -38,7 +41,7 @@ class DoDont(FoG):
         policy: Any,
         env: Any,
         instruction_coefficient: float = 2.0,
-        weighted_phi_objective: bool = False,
+        weighted_phi_objective: bool = True,
         **kwargs: Any,
     ) -> None:
         if instruction_coefficient <= 0:
@@ -101,44 +104,87 @@ def record_demonstrations(
     return [Demonstration(t.states[..., -3:], np.asarray(t.scores, dtype=np.float32)) for t in trajectories]
 
 
+#: The FoG paper's DoDont+ labels are about 70% right (CLIP on the demonstration frames, appendix
+#: "Baseline Details"): the accuracy ``python -m sb3_fog.dodont train`` gives its relabelling judge.
+PAPER_LABEL_ACCURACY = 0.7
+
+
 @dataclass
 class Relabelled:
     """DoDont+'s demonstrations after relabelling by a score, and how often the score agreed."""
 
     do_pairs: np.ndarray
     dont_pairs: np.ndarray
-    accuracy: float  #: share of pairs whose score label (score of s' > 0.5) equals its video's label
+    accuracy: float  #: share of pairs whose new label equals its video's label
     moved_to_dont: int
     moved_to_do: int
+    #: share of the new labels that equal the judge's verdicts (1 without ``label_accuracy`` noise)
+    label_accuracy: float = 1.0
+
+
+def judge_verdicts(pairs: np.ndarray, score: Score) -> np.ndarray:
+    """Whether ``score`` calls the reached frame ``s'`` of each pair ``(N, 6, H, W)`` desirable (> 0.5)."""
+    reached = np.ascontiguousarray(pairs[:, 3:].transpose(0, 2, 3, 1))  # s' channels last
+    return checked_scores(score, reached) > 0.5
 
 
 def relabel_demonstrations(
-    do_episodes: Sequence[np.ndarray], dont_episodes: Sequence[np.ndarray], score: Score
+    do_episodes: Sequence[np.ndarray],
+    dont_episodes: Sequence[np.ndarray],
+    score: Score,
+    label_accuracy: float = 1.0,
+    seed: int | None = 0,
 ) -> Relabelled:
     """DoDont+: relabel demonstration pairs with a foundation-model score (e.g. a binary CLIPScore).
 
     Pairs of "do" videos whose reached frame scores <= 0.5 move to "don't", and pairs of "don't"
     videos scoring > 0.5 move to "do" (the FoG paper's appendix; it reports ~70% agreement).
+
+    :param label_accuracy: keep each verdict with this probability, else flip it
+        (:func:`relabel_pairs`): 1 for a real foundation model, whose own errors are the noise.
+    :param seed: seed of the flips.
     """
     do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
-
-    def desirable(pairs: np.ndarray) -> np.ndarray:
-        reached = np.ascontiguousarray(pairs[:, 3:].transpose(0, 2, 3, 1))  # s' channels last
-        return checked_scores(score, reached) > 0.5
-
-    return relabel_pairs(do_pairs, dont_pairs, desirable(do_pairs), desirable(dont_pairs))
+    return relabel_pairs(do_pairs, dont_pairs, judge_verdicts(do_pairs, score), judge_verdicts(dont_pairs, score),
+                         label_accuracy=label_accuracy, seed=seed)
 
 
-def relabel_pairs(do_pairs: np.ndarray, dont_pairs: np.ndarray, do_ok: np.ndarray, dont_bad: np.ndarray) -> Relabelled:
+def noisy_verdicts(verdicts: np.ndarray, label_accuracy: float, rng: np.random.Generator) -> np.ndarray:
+    """``verdicts`` with each flipped with probability ``1 - label_accuracy`` (NoisyScore's noise, b = 1 - accuracy)."""
+    if not 0.0 <= label_accuracy <= 1.0:
+        raise ValueError(f"label_accuracy must be in [0, 1], got {label_accuracy}")
+    return verdicts ^ (rng.random(len(verdicts)) >= label_accuracy)
+
+
+def relabel_pairs(
+    do_pairs: np.ndarray,
+    dont_pairs: np.ndarray,
+    do_ok: np.ndarray,
+    dont_bad: np.ndarray,
+    label_accuracy: float = 1.0,
+    seed: int | None = 0,
+) -> Relabelled:
     """DoDont+'s relabelling with the judge's verdicts given: ``do_ok[i]`` / ``dont_bad[i]`` say that
     pair ``i`` of the "do" / "don't" videos reaches a desirable state (e.g. the scores stored by
-    ``python -m sb3_fog.dodont record``, where a state score stands in for CLIP)."""
+    ``python -m sb3_fog.dodont record``, where a state score stands in for CLIP).
+
+    A true state score is a far better judge than the paper's CLIP (its DoDont+ labels are about 70%
+    right, :data:`PAPER_LABEL_ACCURACY`): ``label_accuracy`` < 1 keeps each verdict with that
+    probability and flips it otherwise, so that DoDont+ tests what the paper's does, a classifier
+    trained on foundation-model labels, not a cleaner DoDont.
+
+    :param label_accuracy: the chance that each label is the judge's verdict (1: all are).
+    :param seed: seed of the flips.
+    """
     do_ok, dont_bad = np.asarray(do_ok, dtype=bool), np.asarray(dont_bad, dtype=bool)
     if do_ok.shape != (len(do_pairs),) or dont_bad.shape != (len(dont_pairs),):
         raise ValueError(
             f"need one verdict per pair: {len(do_pairs)} 'do' and {len(dont_pairs)} 'don't' pairs, "
             f"got {do_ok.shape} and {dont_bad.shape}"
         )
+    rng = np.random.default_rng(seed)
+    clean = np.concatenate([do_ok, dont_bad])
+    do_ok, dont_bad = noisy_verdicts(do_ok, label_accuracy, rng), noisy_verdicts(dont_bad, label_accuracy, rng)
     agreement = (do_ok.sum() + (~dont_bad).sum()) / (len(do_pairs) + len(dont_pairs))
     return Relabelled(
         do_pairs=np.concatenate([do_pairs[do_ok], dont_pairs[dont_bad]]),
@@ -146,4 +192,5 @@ def relabel_pairs(do_pairs: np.ndarray, dont_pairs: np.ndarray, do_ok: np.ndarra
         accuracy=float(agreement),
         moved_to_dont=int((~do_ok).sum()),
         moved_to_do=int(dont_bad.sum()),
+        label_accuracy=float(np.mean(np.concatenate([do_ok, dont_bad]) == clean)),
     )

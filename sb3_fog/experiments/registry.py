@@ -32,7 +32,7 @@ from sb3_fog.scores.image_text import MODES, as_intentions
 # ---------------------------------------------------------------------------------------- methods
 #: Config ``method`` -> algorithm class. ``fr_sac`` trains on :class:`sb3_fog.wrappers.ScoreReward`,
 #: the others on :class:`sb3_fog.FoGWrapper`. ``metra_plus`` is FoG with a hand-written reward
-#: rescaled to [0, 1] as its score (e.g. ``halfcheetah_run_minus_flip``); ``dodont`` is DoDont with a
+#: in [0, 1] as its score (e.g. ``halfcheetah_run_minus_flip``); ``dodont`` is DoDont with a
 #: saved instruction network as its score (``dodont_instruction``); ``dodont_plus`` (DoDont+) is the
 #: same algorithm with a network trained on demonstrations relabelled by a foundation-model score,
 #: named apart so that sweeps and reports keep the two methods apart.
@@ -257,7 +257,7 @@ class ScoreEntry:
 SCORES: dict[str, ScoreEntry] = {
     # the ready state scores of sb3_fog.registry
     **{name: ScoreEntry(factory, factory) for name, factory in READY_SCORES.items()},
-    # METRA+'s hand-written reward on HalfCheetah, (r_run - r_flip) rescaled to [0, 1]
+    # METRA+'s hand-written reward on HalfCheetah, r_run - r_flip clipped to [0, 1] (rescaled: true, the old one)
     "halfcheetah_run_minus_flip": ScoreEntry(halfcheetah_run_minus_flip, halfcheetah_run_minus_flip),
     # DoDont's frozen instruction network, from python -m sb3_fog.dodont train
     "dodont_instruction": ScoreEntry(make_instruction_score, make_instruction_score, _check_path),

@@ -12,7 +12,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
-from sb3_fog.networks import AutocastSequential, PixelSkillExtractor
+from sb3_fog.networks import AutocastSequential, PixelExtractor, PixelSkillExtractor
 
 
 def fused_adam_kwargs(optimizer_class: type[th.optim.Optimizer], optimizer_kwargs: dict[str, Any] | None) -> dict[str, Any]:
@@ -209,3 +209,24 @@ class MetraMultiInputPolicy(MetraPolicy):
 
 
 MultiInputPolicy = MetraMultiInputPolicy
+
+
+class MetraCnnPolicy(MetraMultiInputPolicy):
+    """METRA's pixel networks for plain frame observations (no skill): FR-SAC's ``"CnnPolicy"``.
+
+    As :class:`MetraMultiInputPolicy`, each network (the actor, each Q and its target) has its own
+    :class:`sb3_fog.networks.MetraCNN`, through :class:`sb3_fog.networks.PixelExtractor`: the FoG
+    paper's FR-SAC is the FoG code with one skill, so METRA's CNN, not SB3's NatureCNN.
+    Parameters are :class:`MetraPolicy`'s.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        features_extractor_class: type[BaseFeaturesExtractor] = PixelExtractor,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(observation_space, action_space, lr_schedule,  # type: ignore[arg-type]
+                         features_extractor_class=features_extractor_class, **kwargs)

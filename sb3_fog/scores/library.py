@@ -163,23 +163,48 @@ def ant_north(alpha: float = 0.0) -> ReadyStateScore:
 def halfcheetah_run_minus_flip_value(
     state: np.ndarray, x_velocity_dim: int = HALFCHEETAH_X_VELOCITY_INDEX, pitch_dim: int = HALFCHEETAH_PITCH_INDEX
 ) -> float:
-    """METRA+'s hand-written HalfCheetah score: ``(r_run - r_flip + 1) / 2`` in [0, 1].
+    """METRA+'s hand-written HalfCheetah score: the paper's ``r_run - r_flip``, clipped to [0, 1].
 
-    ``r_run = min(|x velocity| / 10, 1)`` (DeepMind Control's linear run reward, saturating at
-    10 m/s, in either direction since skills run both ways) and ``r_flip = 1`` while upside down, else
-    0; the shift and halving rescale ``r_run - r_flip`` from [-1, 1] to [0, 1], as METRA+ needs a
-    positive multiplier. Our reading of DoDont's "r_run - r_flip": the papers do not give the formula.
+    ``r_run = clip(x velocity / 10, 0, 1)`` (DeepMind Control's cheetah run reward: linear in the
+    forward speed, saturating at 10 m/s, 0 backwards) and ``r_flip = 1`` while upside down, else 0.
+    The FoG paper (appendix, "Baseline Details") uses ``r_run - r_flip`` as the score, after DoDont;
+    METRA+ multiplies METRA's reward by it, which needs it in [0, 1]. Clipping the negative part keeps
+    its order where it matters: a flip scores 0 at any speed (its difference is <= 0), an upright
+    cheetah scores its run reward. Rescaling ``(d + 1) / 2`` instead (:func:`halfcheetah_run_minus_flip_rescaled_value`)
+    pays a fast flip 0.5, as much as standing upright.
+    """
+    run = float(np.clip(float(state[x_velocity_dim]) / RUN_SPEED, 0.0, 1.0))
+    flip = 0.0 if halfcheetah_is_upright(state, pitch_dim) else 1.0
+    return max(run - flip, 0.0)
+
+
+def halfcheetah_run_minus_flip_rescaled_value(
+    state: np.ndarray, x_velocity_dim: int = HALFCHEETAH_X_VELOCITY_INDEX, pitch_dim: int = HALFCHEETAH_PITCH_INDEX
+) -> float:
+    """The METRA+ score before issue 34: ``(r_run - r_flip + 1) / 2`` with ``r_run = min(|x velocity| / 10, 1)``.
+
+    Speed in either direction and ``r_run - r_flip`` rescaled from [-1, 1] to [0, 1]: an upright
+    cheetah standing still and one flipped at 10 m/s both score 0.5. The committed METRA+ results
+    (``benchmarks/RESULTS.md``) trained with it; kept to reproduce them
+    (``halfcheetah_run_minus_flip(rescaled=True)``).
     """
     run = min(abs(float(state[x_velocity_dim])) / RUN_SPEED, 1.0)
     flip = 0.0 if halfcheetah_is_upright(state, pitch_dim) else 1.0
     return (run - flip + 1.0) / 2.0
 
 
-def halfcheetah_run_minus_flip() -> ReadyStateScore:
-    """METRA+ on HalfCheetah: FoG with this hand-written score instead of a foundation model's."""
-    return ReadyStateScore(
-        halfcheetah_run_minus_flip_value, ("x_velocity", "pitch"), HALFCHEETAH_COORDINATES, name="halfcheetah_run_minus_flip"
-    )
+def halfcheetah_run_minus_flip(rescaled: bool = False) -> ReadyStateScore:
+    """METRA+ on HalfCheetah: FoG with this hand-written score instead of a foundation model's.
+
+    :param rescaled: ``False``: the paper's ``r_run - r_flip`` clipped to [0, 1], forward speed only
+        (:func:`halfcheetah_run_minus_flip_value`); ``True``: the old rescaled score the committed
+        METRA+ results trained with (:func:`halfcheetah_run_minus_flip_rescaled_value`).
+    """
+    if rescaled:
+        function, name = halfcheetah_run_minus_flip_rescaled_value, "halfcheetah_run_minus_flip_rescaled"
+    else:
+        function, name = halfcheetah_run_minus_flip_value, "halfcheetah_run_minus_flip"
+    return ReadyStateScore(function, ("x_velocity", "pitch"), HALFCHEETAH_COORDINATES, name=name)
 
 
 def point_north(alpha: float = 0.0) -> ReadyStateScore:
