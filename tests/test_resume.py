@@ -347,6 +347,7 @@ def test_the_session_log_says_which_host_and_code_trained_which_steps(killed_run
     assert [(first, last) for _, first, last in spans] == [(0, 800), (800, 1200)]
     start = spans[1][0]
     assert start["host"] and start["cpu"] and start["cores"] >= 1 and start["torch"]
+    assert start["packages"]["numpy"] and start["packages"]["stable-baselines3"] and start["packages"]["mujoco"]
     assert start["code"]["version"] and start["code"]["path"].endswith("sb3_fog")
     # run from this repository's checkout: the commit is recorded (None only outside a git checkout)
     assert start["code"]["commit"] is None or len(start["code"]["commit"]) == 40

@@ -5,7 +5,8 @@ checkout of the code. Every session appends to the log, one JSON object a line:
 
 - ``start``: a session id, the host name, ``lscpu``'s model line and the core count, the code
   (sb3_fog's version, the git commit of the checkout it was imported from and whether that checkout
-  had uncommitted changes), torch's version, and the step it starts from (its checkpoint's, or 0);
+  had uncommitted changes), the versions of torch, numpy, SB3, Gymnasium and MuJoCo (they live outside
+  the checkout), and the step it starts from (its checkpoint's, or 0);
 - ``checkpoint``: each checkpoint the session saved, with its step;
 - ``end``: the step the session finished at (a killed session has none: its steps after its last
   checkpoint were trained again by the next session).
@@ -17,6 +18,7 @@ Appending never rewrites what earlier sessions wrote.
 from __future__ import annotations
 
 import datetime
+import importlib.metadata
 import json
 import os
 import platform
@@ -58,6 +60,17 @@ def code_commit(package_dir: Path | None = None) -> dict[str, Any]:
             "path": str(folder)}  # fmt: skip
 
 
+def _versions() -> dict[str, str | None]:
+    """The versions of the libraries whose arithmetic a run depends on (they can change under a frozen checkout)."""
+    found: dict[str, str | None] = {}
+    for name in ("torch", "numpy", "stable-baselines3", "gymnasium", "mujoco"):
+        try:
+            found[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            found[name] = None
+    return found
+
+
 def _now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
@@ -75,7 +88,7 @@ class SessionLog:
         self._append({
             "event": "start", "session": self.session, "at": _now(), "steps": int(start_steps),
             "host": platform.node(), "cpu": cpu_model(), "cores": os.cpu_count(), "code": code_commit(),
-            "torch": th.__version__, "pid": os.getpid(),
+            "torch": th.__version__, "packages": _versions(), "pid": os.getpid(),
         })  # fmt: skip
 
     def checkpoint(self, steps: int) -> None:
