@@ -7,7 +7,7 @@ from sb3_fog.dodont import DoDont
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills, rollout_skills
 from sb3_fog.fog import FoG, MetraPolicy
 from sb3_fog.fr_sac import FRSAC
-from sb3_fog.lsd import LSD
+from sb3_fog.lsd import LSD, GuidedLSD
 from sb3_fog.metra import METRA
 from sb3_fog.phi import MetraPhi
 from sb3_fog.phi_training import PhiTrainingCallback, attach_phi
@@ -29,6 +29,7 @@ __all__ = [
     "FoGWrapper",
     "GaussianSkills",
     "GuidedDIAYN",
+    "GuidedLSD",
     "MetraPhi",
     "MetraPolicy",
     "PhiTrainingCallback",

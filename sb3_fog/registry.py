@@ -17,7 +17,7 @@ from sb3_fog.dodont import DoDont
 from sb3_fog.envs.layout import StateLayout
 from sb3_fog.fog import FoG
 from sb3_fog.fr_sac import FRSAC
-from sb3_fog.lsd import LSD
+from sb3_fog.lsd import LSD, GuidedLSD
 from sb3_fog.metra import METRA
 from sb3_fog.metrics import Region
 from sb3_fog.scores import Score, ant_north, halfcheetah_front_tip_upright, halfcheetah_not_flipped, point_north
@@ -27,6 +27,7 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
     "fog": FoG,
     "metra": METRA,
     "lsd": LSD,
+    "guided_lsd": GuidedLSD,
     "diayn": DIAYN,
     "guided_diayn": GuidedDIAYN,
     "dodont": DoDont,

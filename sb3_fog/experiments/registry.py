@@ -41,6 +41,7 @@ METHODS: dict[str, type[BaseAlgorithm]] = {
     "metra": ALGORITHMS["metra"],
     "metra_plus": ALGORITHMS["fog"],
     "lsd": ALGORITHMS["lsd"],
+    "guided_lsd": ALGORITHMS["guided_lsd"],
     "diayn": ALGORITHMS["diayn"],
     "guided_diayn": ALGORITHMS["guided_diayn"],
     "dodont": ALGORITHMS["dodont"],
@@ -56,12 +57,13 @@ def algorithm_name(method: str) -> str:
 
 
 #: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
-SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "diayn", "guided_diayn", "dodont", "dodont_plus")
+SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "guided_lsd", "diayn", "guided_diayn", "dodont", "dodont_plus")
 
 #: Methods that cannot run without a score: method -> what the score should be.
 SCORE_METHODS: dict[str, str] = {
     "fr_sac": "FR-SAC is SAC rewarded with the score",
     "guided_diayn": "guided DIAYN multiplies DIAYN's reward by the score f(s') (e.g. point_north)",
+    "guided_lsd": "guided LSD multiplies LSD's reward by the score f(s') (e.g. point_north)",
     "metra_plus": "METRA+ multiplies METRA's reward by a hand-written reward in [0, 1] (e.g. halfcheetah_run_minus_flip)",
     "dodont": "DoDont multiplies METRA's reward by its instruction network (score dodont_instruction)",
     "dodont_plus": "DoDont+ multiplies METRA's reward by an instruction network trained on relabelled "

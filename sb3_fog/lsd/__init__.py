@@ -1,3 +1,3 @@
-from sb3_fog.lsd.lsd import LSD
+from sb3_fog.lsd.lsd import LSD, GuidedLSD
 
-__all__ = ["LSD"]
+__all__ = ["LSD", "GuidedLSD"]
