@@ -1,19 +1,11 @@
-"""What machine a benchmark ran on, for its results file (imported by the scripts beside it)."""
+"""What machine a benchmark ran on, for its results file (imported by the scripts beside it).
+
+The name is the library's own (:func:`sb3_fog.reevaluation.cpu_model`), so benchmarks and run folders
+name a CPU alike.
+"""
 
 from __future__ import annotations
 
-import platform
-import subprocess
+from sb3_fog.reevaluation import cpu_model
 
-
-def cpu_model() -> str:
-    """``lscpu``'s "Model name" line (hosts differ 2-3x, so every timing names its CPU); the platform's
-    processor name where lscpu is missing or has no such line."""
-    try:
-        lines = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout.splitlines()
-    except (OSError, subprocess.SubprocessError):
-        lines = []
-    for line in lines:
-        if line.startswith("Model name:"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
+__all__ = ["cpu_model"]

@@ -35,8 +35,8 @@ from torch.utils._python_dispatch import TorchDispatchMode
 
 RESULTS = Path(__file__).parent / "results"
 ops = th.ops.aten
-#: The matrix products of a step (``linear`` reaches the dispatcher as ``addmm`` / ``mm``).
-PRODUCTS = {ops.mm.default, ops.addmm.default, ops.bmm.default, ops.baddbmm.default, ops.matmul.default}
+#: The matrix products of a step (``linear`` and ``matmul`` reach the dispatcher as ``addmm`` / ``mm`` / ``bmm``).
+PRODUCTS = {ops.mm.default, ops.addmm.default, ops.bmm.default, ops.baddbmm.default}
 
 
 @dataclass(frozen=True)

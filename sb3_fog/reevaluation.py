@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import platform
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,20 @@ WHY_THEY_DIFFER = (
 )
 #: The metrics :func:`recorded_comparison` puts side by side, with how each is written.
 COMPARED = (("flip_percentage", "flips", "{:.1f}%"), ("state_coverage", "cells", "{:.0f}"))
+
+
+def cpu_model() -> str:
+    """``lscpu``'s "Model name" line (hosts differ 2-3x, so every timing names its CPU); the platform's
+    processor name where lscpu is missing or has no such line. The benchmarks and the run folders'
+    session logs record this."""
+    try:
+        lines = subprocess.run(["lscpu"], capture_output=True, text=True, timeout=10).stdout.splitlines()
+    except (OSError, subprocess.SubprocessError):
+        lines = []
+    for line in lines:
+        if line.startswith("Model name:"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine()
 
 
 def cpu_name() -> str:

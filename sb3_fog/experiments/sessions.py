@@ -30,17 +30,9 @@ from typing import Any
 import torch as th
 
 import sb3_fog
+from sb3_fog.reevaluation import cpu_model
 
 SESSIONS_FILE = "sessions.jsonl"
-
-
-def cpu_model() -> str:
-    """``lscpu``'s "Model name" line without its label, or the platform's processor name."""
-    try:
-        lines = subprocess.run(["lscpu"], capture_output=True, text=True, check=True, timeout=10).stdout.splitlines()
-    except (OSError, subprocess.SubprocessError):
-        return platform.processor() or platform.machine()
-    return next((line.split(":", 1)[1].strip() for line in lines if line.strip().startswith("Model name")), "unknown")
 
 
 def code_commit(package_dir: Path | None = None) -> dict[str, Any]:
