@@ -10,8 +10,9 @@ trajectories together (``--n-envs 8``), as its configs do. Each run's epochs fro
 averaged (wall time, and CPU time of the main process: the official sampler's worker is another
 process, so its CPU share is not in ``*_cpu_s``); the load average is recorded per epoch.
 
-The official side needs the METRA port (``../shared/peer/metra-port/README.md``: upstream code with
-MuJoCo bindings, its timing harness ``official_timed.py`` and a venv) in ``--official`` or
+The official side needs a port of the official METRA code, which is not part of this repository: a
+folder holding upstream's code under ``METRA/`` moved to MuJoCo's Python bindings, a timing harness
+``official_timed.py`` and a ``venv/``, given in ``--official`` or
 ``$METRA_PORT``; without it only sb3_fog runs, and the JSON says so. Results go to
 ``benchmarks/results/official_comparison.json``.
 
@@ -57,7 +58,7 @@ def official_ready(port: Path | None) -> str | None:
         return "no METRA port given (--official or $METRA_PORT)"
     for path in ("METRA/tests/main.py", "official_timed.py", "venv/bin/python"):
         if not (port / path).exists():
-            return f"{port / path} is missing (set the port up as ../shared/peer/metra-port/README.md says)"
+            return f"{port / path} is missing (the port needs METRA/, official_timed.py and venv/; see this script's docstring)"
     return None
 
 
