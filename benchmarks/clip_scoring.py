@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 import torch as th
+from common import cpu_model, write_json
 
 from sb3_fog.scores import CLIPScore
 
@@ -53,15 +53,14 @@ def main() -> None:
         batched = images_per_second(score, frames, batch=args.frames)
         results[precision] = {"one_by_one": one, "batched": batched, "speed_up": batched / one}
         print(json.dumps({"precision": precision, **results[precision]}), flush=True)
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps({
+    write_json(RESULTS, {
         "command": f"python benchmarks/clip_scoring.py --model {args.model} --device {args.device} "
                    f"--threads {args.threads} --frames {args.frames}",
-        "machine": f"{platform.processor() or platform.machine()}, {args.device}, {args.threads} torch threads",
+        "machine": f"{cpu_model()}, {args.device}, {args.threads} torch threads",
         "date": time.strftime("%Y-%m-%d"),
         "model": args.model,
         "results": results,
-    }, indent=2))
+    })
     print(f"\n| {args.model} ({args.device}) | one by one (img/s) | batch of {args.frames} (img/s) | speed-up |")
     print("|---|---|---|---|")
     for precision, result in results.items():

@@ -31,7 +31,7 @@ from typing import Any
 import imageio.v2 as imageio
 import numpy as np
 import torch as th
-from machine import cpu_model
+from common import cpu_model
 from PIL import Image, ImageSequence
 
 import sb3_fog.video as video

@@ -72,7 +72,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
-from machine import cpu_model  # noqa: E402
+from common import cpu_model  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 import torch as th
+from common import cpu_model, machine, write_json
 
 from sb3_fog.demo import METHODS, train_point
 
@@ -44,20 +44,15 @@ def main() -> None:
             key: (float(np.mean([r[key] for r in picked])), float(np.std([r[key] for r in picked])))
             for key in ("state_coverage", "region_share", "seconds")
         }
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(
-        json.dumps(
-            {
-                "command": f"python benchmarks/learning_point.py --seeds {' '.join(map(str, args.seeds))} "
-                f"--timesteps {args.timesteps} --net-width {args.net_width}",
-                "machine": f"{platform.processor() or platform.machine()}, torch threads 1",
-                "date": time.strftime("%Y-%m-%d"),
-                "runs": rows,
-                "summary": summary,
-            },
-            indent=2,
-        )
-    )
+    write_json(RESULTS, {
+        "command": f"python benchmarks/learning_point.py --seeds {' '.join(map(str, args.seeds))} "
+        f"--timesteps {args.timesteps} --net-width {args.net_width}",
+        "machine": f"{cpu_model()}, torch threads 1",
+        "host": machine(1),
+        "date": time.strftime("%Y-%m-%d"),
+        "runs": rows,
+        "summary": summary,
+    })
     print("\n| method | state coverage (cells) | share of coverage in the north | train time (s) |")
     print("|---|---|---|---|")
     for method, stats in summary.items():

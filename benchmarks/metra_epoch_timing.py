@@ -24,47 +24,8 @@ from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym  # noqa: E402
 import torch as th  # noqa: E402
-from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
-
-from sb3_fog import METRA, FoG, FoGWrapper  # noqa: E402
-from sb3_fog.envs import HALFCHEETAH_ID  # noqa: E402
-from sb3_fog.scores import halfcheetah_front_tip_upright  # noqa: E402
-
-EPISODE = 200
-TRAJECTORIES = 8
-
-
-def build(method: str, width: int, n_envs: int, seed: int, learning_starts: int, bf16: bool = False,
-          plain_adam: bool = False) -> METRA | FoG:
-    """METRA, or FoG with the paper's HalfCheetah score at N = 2, at METRA's schedule.
-
-    ``bf16`` turns on ``bf16_matmuls``; ``plain_adam`` turns fused Adam off for the policy and phi.
-    Neither key is passed unless asked, so the same call builds models of sb3_fog checkouts from
-    before bf16 and fused Adam (``parameter_hash.py`` runs against one).
-    """
-    score = halfcheetah_front_tip_upright() if method == "fog" else None
-
-    def make() -> FoGWrapper:
-        return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=16, score=score, score_every=2, state_normalization="preset")
-
-    env = make_vec_env(make, n_envs=n_envs) if n_envs > 1 else make()
-    train_freq = (EPISODE * TRAJECTORIES // n_envs, "step") if n_envs > 1 else (TRAJECTORIES, "episode")
-    algorithm = FoG if method == "fog" else METRA
-    policy_kwargs: dict[str, Any] = {"net_arch": [width, width]}
-    if bf16:
-        policy_kwargs["bf16_matmuls"] = True
-    if plain_adam:
-        policy_kwargs["optimizer_kwargs"] = {"fused": False}  # also accepted by code without fused Adam
-    model = algorithm(
-        "MlpPolicy", env, policy_kwargs=policy_kwargs, phi_net_arch=(width, width),
-        learning_starts=learning_starts, train_freq=train_freq, seed=seed, device="cpu",
-    )
-    if plain_adam:
-        for group in model.phi.optimizer.param_groups:  # read at every step, also by older code
-            group["fused"] = False
-    return model
+from common import EPISODE, TRAJECTORIES, build_timing_model, load_average  # noqa: E402
 
 
 class EpochTimer:
@@ -102,7 +63,7 @@ class EpochTimer:
 
     def flush(self) -> None:
         record = {"epoch": self.epoch, **self.record, "n_transitions": int(self.model.replay_buffer.size() * self.model.n_envs),
-                  "loadavg": os.getloadavg()[0]}
+                  "loadavg": load_average()}
         self.out.write(json.dumps(record) + "\n")
         self.out.flush()
         if self.profile is not None and self.epoch == self.profile[1] - 1:
@@ -125,7 +86,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     th.set_num_threads(1)
-    model = build(args.method, args.width, args.n_envs, args.seed, args.learning_starts, bf16=args.bf16)
+    model = build_timing_model(args.method, args.width, args.n_envs, args.seed, args.learning_starts, bf16=args.bf16)
     profile = tuple(int(part) for part in args.profile.split(":")) if args.profile else None
     with open(args.out, "w") as out:
         timer = EpochTimer(model, out, profile, args.out.with_suffix(""))  # type: ignore[arg-type]

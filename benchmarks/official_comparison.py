@@ -37,7 +37,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from machine import cpu_model
+from common import cpu_model
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "official_comparison.json"

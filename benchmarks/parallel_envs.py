@@ -16,37 +16,30 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
-import time
-from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
 import torch as th
-from stable_baselines3.common.env_util import make_vec_env
+from common import (
+    EPOCH,
+    RESULTS,
+    TRAJECTORIES,
+    build_halfcheetah,
+    learn_chunk,
+    machine,
+    median_rates,
+    timed_chunks,
+    write_json,
+)
 
-from sb3_fog import METRA, FoG, FoGWrapper
-from sb3_fog.envs import HALFCHEETAH_ID
 from sb3_fog.scores import halfcheetah_not_flipped
 
-RESULTS = Path(__file__).parent / "results" / "parallel_envs.json"
-TRAJECTORIES, LENGTH = 8, 200
-EPOCH = TRAJECTORIES * LENGTH
+RESULT_FILE = RESULTS / "parallel_envs.json"
 
 
 def build(method: str, n_envs: int, width: int, seed: int):
+    """METRA or FoG (the "not flipped" score), 4-D skills, ``n_envs`` envs in a DummyVecEnv (1 too)."""
     score = halfcheetah_not_flipped(alpha=0.0) if method == "fog" else None
-
-    def make_env() -> gym.Env:
-        return FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=score, intrinsic_reward=False)
-
-    venv = make_vec_env(make_env, n_envs=n_envs, seed=seed)
-    train_freq = (TRAJECTORIES, "episode") if n_envs == 1 else (EPOCH // n_envs, "step")
-    algorithm = FoG if method == "fog" else METRA
-    return algorithm(
-        "MlpPolicy", venv, learning_starts=EPOCH, batch_size=256, train_freq=train_freq, gradient_steps=50,
-        seed=seed, device="cpu", policy_kwargs={"net_arch": [width, width]}, phi_net_arch=(width, width),
-    )
+    return build_halfcheetah(method, width, n_envs=n_envs, vectorize=True, vec_seed=seed, skill_dim=4, score=score,
+                             intrinsic_reward=False, seed=seed)
 
 
 def main() -> None:
@@ -63,29 +56,20 @@ def main() -> None:
         models = {f"{method}-{n}envs": build(method, n, width, seed=0) for method, n in runs}
         for model in models.values():  # warm-up: the random-action epoch and the first training
             model.learn(2 * EPOCH)
-        chunks: dict[str, list[float]] = {name: [] for name in models}
-        for _ in range(args.repeats):
-            for name, model in models.items():
-                start_steps, start = model.num_timesteps, time.perf_counter()
-                model.learn(args.epochs * EPOCH, reset_num_timesteps=False)
-                chunks[name].append((model.num_timesteps - start_steps) / (time.perf_counter() - start))
-        fps = {name: float(np.median(values)) for name, values in chunks.items()}
+        chunks = timed_chunks({name: learn_chunk(model, args.epochs * EPOCH) for name, model in models.items()}, args.repeats)
+        fps = median_rates(chunks)
         speedup = {method: fps[f"{method}-{TRAJECTORIES}envs"] / fps[f"{method}-1envs"] for method in ("metra", "fog")}
         results[str(width)] = {"steps_per_second": fps, "speedup_8_over_1": speedup, "all_chunks": chunks}
         print(json.dumps({"width": width, **results[str(width)]}), flush=True)
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(
-        json.dumps(
-            {
-                "command": f"python benchmarks/parallel_envs.py --width {' '.join(map(str, args.width))} "
-                f"--epochs {args.epochs} --repeats {args.repeats} --threads {args.threads}",
-                "machine": f"{platform.processor() or platform.machine()}, {args.threads} torch thread(s)",
-                "date": time.strftime("%Y-%m-%d"),
-                "results": results,
-            },
-            indent=2,
-        )
-    )
+    host = machine(args.threads)
+    write_json(RESULT_FILE, {
+        "command": f"python benchmarks/parallel_envs.py --width {' '.join(map(str, args.width))} "
+        f"--epochs {args.epochs} --repeats {args.repeats} --threads {args.threads}",
+        "machine": f"{host['cpu']}, {args.threads} torch thread(s)",
+        "host": host,
+        "date": host["date"],
+        "results": results,
+    })
     print("\n| networks | method | 1 env steps/s | 8 envs steps/s | 8 / 1 |")
     print("|---|---|---|---|---|")
     for width, result in results.items():

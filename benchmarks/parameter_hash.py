@@ -20,7 +20,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import torch as th  # noqa: E402
-from metra_epoch_timing import EPISODE, TRAJECTORIES, build  # noqa: E402  (beside this script)
+from common import EPISODE, TRAJECTORIES, build_timing_model  # noqa: E402  (benchmarks/common.py)
 
 import sb3_fog  # noqa: E402
 
@@ -34,7 +34,7 @@ def main() -> None:
     parser.add_argument("--method", choices=["metra", "fog"], default="metra")
     args = parser.parse_args()
     th.set_num_threads(1)
-    model = build(args.method, args.width, n_envs=8, seed=args.seed, learning_starts=10_000, plain_adam=args.plain_adam)
+    model = build_timing_model(args.method, args.width, n_envs=8, seed=args.seed, learning_starts=10_000, plain_adam=args.plain_adam)
     model.learn(args.epochs * EPISODE * TRAJECTORIES)
     digest = hashlib.sha256()
     for parameter in [*model.policy.parameters(), *model.phi.parameters()]:

@@ -31,6 +31,7 @@ import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
+from common import cpu_model  # noqa: E402
 
 from sb3_fog.envs.kitchen import PIXEL_KITCHEN_ID, register_kitchen_envs  # noqa: E402
 from sb3_fog.envs.pixel import (  # noqa: E402
@@ -126,7 +127,8 @@ def main() -> None:
         f"--repeats {args.repeats}",
         "mujoco_gl": os.environ["MUJOCO_GL"],
         "versions": {"mujoco": mujoco.__version__, "gymnasium": gym.__version__},
-        "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpus": os.cpu_count()},
+        "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpu": cpu_model(),
+                    "cpus": os.cpu_count()},
         "steps_per_second": results,
         "all_chunks": chunks,
     }

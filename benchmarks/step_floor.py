@@ -9,7 +9,7 @@ autograd, no optimiser, no elementwise op, no Python around them. The real step 
 ``model.train(gradient_steps)`` / ``gradient_steps`` on a buffer filled by the model's own policy,
 timed in rounds interleaved with the floor, so that the host's drift hits both alike.
 
-METRA on HalfCheetah as ``metra_epoch_timing.build`` makes it (8 envs, 16-D skills, preset
+METRA on HalfCheetah as ``common.build_timing_model`` makes it (8 envs, 16-D skills, preset
 normalisation, ``--width`` x 2 for actor, critics and phi, batch 256), one torch thread. Writes
 ``benchmarks/results/step_floor_w<width>.json``: the products (count, GFLOP per step), the floor and
 the step in ms (each round and the medians), step / floor, and the host (``lscpu`` model line, load).
@@ -24,16 +24,13 @@ import json
 import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
-from machine import cpu_model
-from metra_epoch_timing import build
+from common import RESULTS, build_timing_model, cpu_model, write_json
 from torch.utils._python_dispatch import TorchDispatchMode
 
-RESULTS = Path(__file__).parent / "results"
 ops = th.ops.aten
 #: The matrix products of a step (``linear`` and ``matmul`` reach the dispatcher as ``addmm`` / ``mm`` / ``bmm``).
 PRODUCTS = {ops.mm.default, ops.addmm.default, ops.bmm.default, ops.baddbmm.default}
@@ -107,7 +104,7 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)
     th.manual_seed(0)
-    model = build("metra", args.width, n_envs=8, seed=0, learning_starts=1600)
+    model = build_timing_model("metra", args.width, n_envs=8, seed=0, learning_starts=1600)
     model.learn(3200)  # the warm-up epoch and one training epoch: the buffer holds the policy's transitions
     recorder = ProductRecorder()
     with recorder:
@@ -142,8 +139,7 @@ def main() -> None:
         "floor_ms_per_round": [f * 1e3 for f in floors],
         "step_ms_per_round": [s * 1e3 for s in steps],
     }
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"step_floor_w{args.width}.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_json(RESULTS / f"step_floor_w{args.width}.json", report)
     print(json.dumps({k: report[k] for k in ("cpu", "products_per_step", "gflop_per_step", "floor_ms", "step_ms", "step_over_floor")}))
 
 

@@ -14,40 +14,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import torch as th
-from stable_baselines3 import SAC
+from common import EPOCH, RESULTS, build_halfcheetah, learn_chunk, machine, median_rates, timed_chunks, write_json
 
-from sb3_fog import METRA, FoG, FoGWrapper
+from sb3_fog import FoGWrapper
 from sb3_fog.envs import HALFCHEETAH_ID
 from sb3_fog.scores import halfcheetah_not_flipped
 
-RESULTS = Path(__file__).parent / "results" / "throughput.json"
-EPOCH = 8 * 200
+RESULT_FILE = RESULTS / "throughput.json"
 
 
 def build(method: str, width: int, seed: int):
-    schedule = {
-        "learning_starts": EPOCH,
-        "batch_size": 256,
-        "train_freq": (8, "episode"),
-        "gradient_steps": 50,
-        "learning_rate": 1e-4,
-        "seed": seed,
-        "device": "cpu",
-        "policy_kwargs": {"net_arch": [width, width]},
-    }
-    if method == "sac":
-        return SAC("MlpPolicy", gym.make(HALFCHEETAH_ID), **schedule)
+    """SAC on the raw env; METRA and FoG (the "not flipped" score) in FoGWrapper, 4-D skills, 1 env."""
     score = halfcheetah_not_flipped(alpha=0.0) if method == "fog" else None
-    env = FoGWrapper(gym.make(HALFCHEETAH_ID), skill_dim=4, score=score)
-    algorithm = FoG if method == "fog" else METRA
-    return algorithm("MlpPolicy", env, phi_net_arch=(width, width), **schedule)
+    return build_halfcheetah(method, width, skill_dim=4, score=score, seed=seed)
 
 
 def wrapper_step_microseconds(score: bool, steps: int = 20_000) -> float:
@@ -78,13 +61,8 @@ def main() -> None:
         models = {method: build(method, width, seed=0) for method in methods}
         for model in models.values():  # warm-up: the random-action epoch and the first training
             model.learn(2 * EPOCH)
-        chunks: dict[str, list[float]] = {method: [] for method in methods}
-        for _ in range(args.repeats):
-            for method, model in models.items():
-                start_steps, start = model.num_timesteps, time.perf_counter()
-                model.learn(args.epochs * EPOCH, reset_num_timesteps=False)
-                chunks[method].append((model.num_timesteps - start_steps) / (time.perf_counter() - start))
-        fps = {method: float(np.median(values)) for method, values in chunks.items()}
+        chunks = timed_chunks({method: learn_chunk(model, args.epochs * EPOCH) for method, model in models.items()}, args.repeats)
+        fps = median_rates(chunks)
         results[str(width)] = {
             "steps_per_second": fps,
             "all_chunks": chunks,
@@ -99,20 +77,16 @@ def main() -> None:
         step_us["score"].append(wrapper_step_microseconds(score=True))
     wrapper = {key: min(values) for key, values in step_us.items()}
     print(json.dumps({"wrapper_step_us": wrapper}), flush=True)
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(
-        json.dumps(
-            {
-                "command": f"python benchmarks/throughput.py --width {' '.join(map(str, args.width))} "
-                f"--epochs {args.epochs} --repeats {args.repeats} --threads {args.threads}",
-                "machine": f"{platform.processor() or platform.machine()}, {args.threads} torch thread(s)",
-                "date": time.strftime("%Y-%m-%d"),
-                "results": results,
-                "wrapper_step_microseconds": wrapper,
-            },
-            indent=2,
-        )
-    )
+    host = machine(args.threads)
+    write_json(RESULT_FILE, {
+        "command": f"python benchmarks/throughput.py --width {' '.join(map(str, args.width))} "
+        f"--epochs {args.epochs} --repeats {args.repeats} --threads {args.threads}",
+        "machine": f"{host['cpu']}, {args.threads} torch thread(s)",
+        "host": host,
+        "date": host["date"],
+        "results": results,
+        "wrapper_step_microseconds": wrapper,
+    })
     print("\n| networks | SAC steps/s | METRA steps/s | FoG steps/s | METRA / SAC | FoG / METRA |")
     print("|---|---|---|---|---|---|")
     for width, result in results.items():
