@@ -10,6 +10,8 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
+from sb3_fog.info_keys import scores_of
+
 
 class SkillReplayBufferSamples(NamedTuple):
     """SB3's replay samples plus the stored score of each transition (shape ``(B, 1)``)."""
@@ -24,7 +26,7 @@ class SkillReplayBufferSamples(NamedTuple):
 
 
 class SkillReplayBuffer(ReplayBuffer):
-    """SB3's ``ReplayBuffer`` that also keeps ``info["score"]`` of every transition.
+    """SB3's ``ReplayBuffer`` that also keeps the score of every transition (``info["score"]``, :func:`sb3_fog.info_keys.score_of`).
 
     The reward the env returned is stored but never used for learning: :class:`sb3_fog.FoG`
     recomputes ``f(s') (phi(s') - phi(s))^T z`` for every minibatch with the current phi (METRA
@@ -65,7 +67,7 @@ class SkillReplayBuffer(ReplayBuffer):
         infos: list[dict[str, Any]],
     ) -> None:
         # Written before super().add() advances self.pos.
-        self.scores[self.pos] = np.array([info.get("score", 1.0) for info in infos], dtype=np.float32)
+        self.scores[self.pos] = scores_of(infos)
         super().add(obs, next_obs, action, reward, done, infos)
 
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> SkillReplayBufferSamples:  # type: ignore[override]
@@ -235,7 +237,7 @@ class SkillDictReplayBuffer(BaseBuffer):
         self.dones[self.pos] = np.asarray(done)
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        self.scores[self.pos] = np.array([info.get("score", 1.0) for info in infos], dtype=np.float32)
+        self.scores[self.pos] = scores_of(infos)
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True

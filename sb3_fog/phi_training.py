@@ -1,7 +1,7 @@
 """PhiTrainingCallback: one phi for every env of a stock SB3 model, trained in the main process.
 
 The stock-SAC path (``SAC("MlpPolicy", FoGWrapper(env)).learn``) computes FoG's reward inside each
-:class:`~sb3_fog.wrappers.SkillReward`. Left alone, each env would also train a phi of its own: n
+env's :class:`~sb3_fog.wrappers.IntrinsicReward`. Left alone, each env would also train a phi of its own: n
 envs, n rewards for one policy, and none of them saved with the model. This callback owns the one
 phi of the run instead: it is ``model.phi`` (so SB3's ``save``, and with it ``CheckpointCallback``,
 stores it with lambda and both optimisers), it is trained here from the transitions every env
@@ -21,18 +21,31 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from sb3_fog.info_keys import TERMINAL_OBSERVATION, score_of, skill_of
 from sb3_fog.metra import METRA
+from sb3_fog.online_phi import OnlinePhiTrainer, TransitionMemory, default_phi_buffer_size, derived_seed, seeded_phi_weights
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
+from sb3_fog.wrappers.access import computes_intrinsic_reward, intrinsic_reward_of, skill_space_of
+from sb3_fog.wrappers.intrinsic_reward import IntrinsicReward
 from sb3_fog.wrappers.skill_observation import split_skill
-from sb3_fog.wrappers.skill_reward import SkillReward, TransitionMemory, phi_step
+
+#: Mixed into the model's seed for this callback's minibatch stream and for the initial weights of phi.
+_MINIBATCH_STREAM = 0x5B2
+_PHI_WEIGHTS_STREAM = 0xF2
+
+#: The trainer's settings where neither the callback nor the first env gives one (an env of a bare IntrinsicReward).
+_TRAINER_DEFAULTS: dict[str, Any] = {
+    "phi_batch_size": 256, "phi_learning_starts": 1_000, "phi_gradient_steps": 1, "phi_buffer_size": None,
+    "weighted_phi_objective": True,
+}
 
 #: Attributes of SB3 callbacks that hold further callbacks (CallbackList, EventCallback, EvalCallback).
 _CHILD_CALLBACKS = ("callbacks", "callback", "callback_on_new_best", "callback_after_eval")
 
 
 def attach_phi(env: gym.Env | VecEnv, phi: MetraPhi) -> bool:
-    """Make every :class:`~sb3_fog.wrappers.SkillReward` of ``env`` read ``phi``, frozen (no online training).
+    """Make every :class:`~sb3_fog.wrappers.IntrinsicReward` of ``env`` read ``phi``, frozen (no online training).
 
     Use it for an evaluation env built after training, e.g. before SB3's ``evaluate_policy``::
 
@@ -43,30 +56,33 @@ def attach_phi(env: gym.Env | VecEnv, phi: MetraPhi) -> bool:
     :param env: a FoGWrapper-wrapped env, or a VecEnv of them.
     :param phi: the phi to read (a model's ``phi``).
     :return: whether the envs share the object itself (in-process); otherwise they hold copies, which
-        :meth:`SkillReward.load_phi_state` keeps in step.
+        :meth:`IntrinsicReward.load_phi_state` keeps in step.
     """
     if not is_skill_reward_env(env):
-        raise TypeError("every env must be wrapped in sb3_fog.FoGWrapper (or SkillReward) to read phi")
+        raise TypeError("every env must be wrapped in sb3_fog.FoGWrapper (or IntrinsicReward) to read phi")
     if isinstance(env, VecEnv):
         env.env_method("set_phi_training", False)
         env.env_method("set_phi", phi)  # in-process: the object itself; subprocess: a pickled copy
         return isinstance(env.unwrapped, DummyVecEnv)
-    env.get_wrapper_attr("set_phi_training")(False)
-    env.get_wrapper_attr("set_phi")(phi)
+    layer = intrinsic_reward_of(env)
+    assert layer is not None
+    layer.set_phi_training(False)
+    layer.set_phi(phi)
     return True
 
 
 def is_skill_reward_env(env: Any) -> bool:
-    """Whether ``env`` (a gym env, or every env of a VecEnv) computes its reward in a SkillReward."""
+    """Whether ``env`` (a gym env, or every env of a VecEnv) computes its reward in an IntrinsicReward."""
     if isinstance(env, VecEnv):
-        return all(env.env_is_wrapped(SkillReward))
+        return all(env.env_is_wrapped(IntrinsicReward))
     if isinstance(env, gym.Env):
-        try:
-            env.get_wrapper_attr("set_phi")
-        except AttributeError:
-            return False
-        return True
+        return intrinsic_reward_of(env) is not None
     return False
+
+
+def _env_setting(env: VecEnv, name: str) -> Any:
+    """The first env's ``name`` (a :class:`~sb3_fog.wrappers.SkillReward` setting); ``None`` where it has none."""
+    return env.get_attr(name, indices=[0])[0] if env.has_attr(name) else None
 
 
 def _walk_callbacks(callback: Any, seen: set[int] | None = None) -> Iterator[Any]:
@@ -89,9 +105,9 @@ class PhiTrainingCallback(BaseCallback):
     At the start of ``learn`` it takes the model's ``phi`` (one saved with the model) or, the first
     time, the first env's, and sets it as ``model.phi``; every env stops training its own and reads
     this one. After every vectorised step it stores each env's transition ``(s, s', z, f(s'))`` (the
-    true final state at episode ends) in one :class:`~sb3_fog.wrappers.TransitionMemory` and takes
-    ``phi_gradient_steps`` phi/lambda steps on minibatches from it (FoG's re-weighted objective by
-    default), as SAC takes ``gradient_steps`` per step. Losses go to the logger as ``train/phi_loss``,
+    true final state at episode ends) in one :class:`~sb3_fog.online_phi.OnlinePhiTrainer` (the
+    trainer a single env uses for its own phi) and takes ``phi_gradient_steps`` phi/lambda steps on
+    minibatches from it (FoG's re-weighted objective by default), as SAC takes ``gradient_steps`` per step. Losses go to the logger as ``train/phi_loss``,
     ``train/lambda``, ``train/penalty`` and ``train/skill_reward``.
 
     Example::
@@ -118,7 +134,9 @@ class PhiTrainingCallback(BaseCallback):
     :param sync_freq: vectorised steps between copies of phi's weights to subprocess envs (in-process
         envs share phi itself and need none). Their rewards lag phi by at most this many steps; SAC
         keeps rewards of collection time anyway.
-    :param seed: seed of the minibatch sampling.
+    :param seed: seed of the minibatch sampling. ``None``: the model's seed (``SAC(..., seed=...)``)
+        seeds it, and the initial weights of an env's default phi that nobody seeded, so that a run
+        with a seeded model repeats; an unseeded model leaves both unseeded.
     :param verbose: 1 says where phi came from.
     """
 
@@ -150,12 +168,21 @@ class PhiTrainingCallback(BaseCallback):
         self.sync_freq = sync_freq
         self.seed = seed
         self.phi: MetraPhi | None = None
-        self.memory: TransitionMemory | None = None
+        #: the run's one online phi trainer (built at the first ``learn``, kept across ``learn`` calls)
+        self.trainer: OnlinePhiTrainer | None = None
         self.settings: dict[str, Any] = {}
         self._skills: SkillSpace | None = None
         self._shared = True
         self._eval_envs: list[tuple[gym.Env | VecEnv, bool]] = []
+        # One minibatch stream for every trainer this callback builds; an unseeded callback takes it from
+        # the model's seed at its first learn (see _seed_from_model).
         self._rng = np.random.default_rng(seed)
+        self._seeded = seed is not None
+
+    @property
+    def memory(self) -> TransitionMemory | None:
+        """The transitions phi is trained on (``None`` before the first ``learn``)."""
+        return self.trainer.memory if self.trainer is not None else None
 
     # ------------------------------------------------------------------------------------ set-up
     def _init_callback(self) -> None:
@@ -166,21 +193,21 @@ class PhiTrainingCallback(BaseCallback):
             )
         env = self.training_env
         if not is_skill_reward_env(env):
-            raise TypeError("PhiTrainingCallback needs every training env wrapped in sb3_fog.FoGWrapper (or SkillReward)")
+            raise TypeError("PhiTrainingCallback needs every training env wrapped in sb3_fog.FoGWrapper (or IntrinsicReward)")
         vec_normalize = self.model.get_vec_normalize_env()
         if vec_normalize is not None and vec_normalize.norm_obs:
             raise ValueError(
                 "VecNormalize(norm_obs=True) changes the observations phi reads here but not in the envs; "
                 "normalise states with FoGWrapper(state_normalization=...) instead"
             )
-        if not all(env.get_attr("intrinsic_reward")):
+        if not computes_intrinsic_reward(env):
             raise ValueError("the envs were built with intrinsic_reward=False: they return the task reward, not FoG's")
-        skills = env.get_attr("skill_space")
-        if any(space != skills[0] for space in skills):
-            raise ValueError(f"the envs have different skill spaces: {skills}")
-        self._skills = skills[0]
-        defaults = {name: env.get_attr(name, indices=[0])[0] for name in self._requested}
-        self.settings = {name: defaults[name] if value is None else value for name, value in self._requested.items()}
+        self._skills = skill_space_of(env)
+        defaults = {name: _env_setting(env, name) for name in self._requested}
+        self.settings = {
+            name: value if value is not None else defaults[name] if defaults[name] is not None else _TRAINER_DEFAULTS[name]
+            for name, value in self._requested.items()
+        }
         self.settings["phi_learning_starts"] = max(self.settings["phi_learning_starts"], self.settings["phi_batch_size"])
 
         phi = getattr(self.model, "phi", None)
@@ -190,14 +217,35 @@ class PhiTrainingCallback(BaseCallback):
         if not isinstance(phi, MetraPhi):
             raise TypeError(f"model.phi must be a sb3_fog.MetraPhi, got {type(phi).__name__}")
         phi = phi.to(self.model.device)
+        self._seed_from_model(phi, unseeded_env_phi=source == "the first env's" and _env_setting(env, "default_phi_unseeded"))
         self.phi = self.model.phi = phi
         self._shared = attach_phi(env, phi)
-        state_shape = phi.state_shape
-        if self.memory is None or self.memory.capacity != self.settings["phi_buffer_size"] or self.memory.states.shape[1:] != state_shape:
-            self.memory = TransitionMemory(self.settings["phi_buffer_size"], state_shape, self._skills.dim)
+        buffer_size = self.settings["phi_buffer_size"] or default_phi_buffer_size(phi.state_shape)
+        if self.trainer is None or not self.trainer.fits(phi, buffer_size):
+            self.trainer = OnlinePhiTrainer(
+                phi, batch_size=self.settings["phi_batch_size"], buffer_size=buffer_size, seed=self._rng,
+            )
+        # The settings of this learn call (the memory, when it fits, goes on from the last one).
+        self.trainer.phi = phi
+        self.trainer.batch_size = self.settings["phi_batch_size"]
+        self.trainer.learning_starts = self.settings["phi_learning_starts"]
+        self.trainer.gradient_steps = self.settings["phi_gradient_steps"]
+        self.trainer.weighted_objective = self.settings["weighted_phi_objective"]
         if self.verbose:
             where = "shared by" if self._shared else "copied to"
             print(f"PhiTrainingCallback: {source} phi, {where} {env.num_envs} env(s), on {self.model.device}")
+
+    def _seed_from_model(self, phi: MetraPhi, unseeded_env_phi: bool) -> None:
+        """Without a ``seed``, the model's seed (SB3's ``seed=``) seeds the minibatch stream and, where phi
+        is an env's default one that nobody seeded (made before ``SAC(seed=...)`` seeded torch), its
+        initial weights: ``SAC(..., seed=0)`` then repeats a run."""
+        model_seed = getattr(self.model, "seed", None)
+        if self._seeded or model_seed is None:
+            return
+        self._rng.bit_generator.state = np.random.default_rng(derived_seed(model_seed, self.model.num_timesteps, _MINIBATCH_STREAM)).bit_generator.state
+        self._seeded = True
+        if unseeded_env_phi:
+            seeded_phi_weights(phi, derived_seed(model_seed, _PHI_WEIGHTS_STREAM))
 
     def _on_training_start(self) -> None:
         # Evaluation envs of this learn call's other callbacks read the model's phi, frozen.
@@ -211,29 +259,23 @@ class PhiTrainingCallback(BaseCallback):
 
     # ------------------------------------------------------------------------------ every step
     def _on_step(self) -> bool:
-        assert self.phi is not None and self.memory is not None and self._skills is not None
+        assert self.phi is not None and self.trainer is not None and self._skills is not None
         states = split_skill(self.model._last_obs, self._skills.dim)[0]  # s: set before this step
         next_obs = self.locals["new_obs"]
         infos, dones = self.locals["infos"], self.locals["dones"]
         next_states = split_skill(next_obs, self._skills.dim)[0]
         for index, info in enumerate(infos):
             next_state = next_states[index]
-            if dones[index] and info.get("terminal_observation") is not None:
-                next_state = split_skill(info["terminal_observation"], self._skills.dim)[0]
-            reward_skill = self._skills.reward_vector(info["skill"])
-            self.memory.add(states[index], next_state, reward_skill, float(info.get("score", 1.0)))
-        if self.memory.size >= self.settings["phi_learning_starts"]:
-            self._train_phi()
+            if dones[index] and info.get(TERMINAL_OBSERVATION) is not None:
+                next_state = split_skill(info[TERMINAL_OBSERVATION], self._skills.dim)[0]
+            reward_skill = self._skills.reward_vector(skill_of(info))
+            self.trainer.add(states[index], next_state, reward_skill, score_of(info))
+        for stats in self.trainer.train():
+            for key in ("phi_loss", "lambda", "penalty", "skill_reward"):
+                self.logger.record_mean(f"train/{key}", stats[key])
         if not self._shared and self.n_calls % self.sync_freq == 0:
             self.sync()
         return True
-
-    def _train_phi(self) -> None:
-        assert self.phi is not None and self.memory is not None
-        for _ in range(self.settings["phi_gradient_steps"]):
-            stats = phi_step(self.phi, self.memory, self.settings["phi_batch_size"], self._rng, self.settings["weighted_phi_objective"])
-            for key in ("phi_loss", "lambda", "penalty", "skill_reward"):
-                self.logger.record_mean(f"train/{key}", stats[key])
 
     def _on_training_end(self) -> None:
         self.sync()

@@ -71,7 +71,7 @@ def test_without_intrinsic_reward_gives_the_training_observation_and_the_task_re
     assert reward_a != reward_b == info_b["task_reward"] == info_a["task_reward"] != 0.0
     assert not rollout.train_phi and rollout.memory is None
     assert rollout.state_normalization == trained.state_normalization is not None
-    assert sum(p.numel() for p in rollout.phi.parameters()) < sum(p.numel() for p in trained.phi.parameters())
+    assert rollout.phi is None and trained.phi is not None  # a rollout env builds no phi it would never read
 
 
 def test_spec_rebuilds_the_same_stack_and_goes_to_json():

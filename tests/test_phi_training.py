@@ -16,7 +16,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNorm
 
 from sb3_fog import FoG, FoGWrapper, PhiTrainingCallback, attach_phi, evaluate_skills
 from sb3_fog.scores import point_north
-from sb3_fog.wrappers import skill_reward
+from sb3_fog.wrappers import intrinsic_reward
 
 SMALL = {"learning_starts": 100, "policy_kwargs": {"net_arch": [32, 32]}, "seed": 0}
 
@@ -45,7 +45,7 @@ def test_without_the_callback_each_env_trains_a_phi_of_its_own():
 @pytest.fixture
 def fresh_phi_watch(monkeypatch):
     """A process whose watch over online phi training has not warned yet (it warns once per process)."""
-    monkeypatch.setattr(skill_reward, "ONLINE_PHI_TRAINERS", skill_reward.OnlinePhiTrainers())
+    monkeypatch.setattr(intrinsic_reward, "ONLINE_PHI_WATCH", intrinsic_reward.OnlinePhiWatch())
 
 
 def several_phi_warnings(record: list[warnings.WarningMessage]) -> list[str]:

@@ -32,6 +32,7 @@ from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy, require_b
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
+from sb3_fog.wrappers.access import pass_task_reward
 from sb3_fog.wrappers.skill_observation import split_skill
 
 Samples = SkillReplayBufferSamples | SkillDictReplayBufferSamples
@@ -66,13 +67,14 @@ def frozen(parameters: list[th.nn.Parameter]) -> Iterator[None]:
 
 
 def skill_space_of(env: VecEnv) -> SkillSpace:
-    """The skill space of a FoGWrapper-wrapped (vectorised) env, or a clear error."""
+    """The skill space of a (vectorised) :class:`~sb3_fog.wrappers.SkillEnv`, or a clear error."""
     try:
         skill_spaces = env.get_attr("skill_space")
     except AttributeError as error:
         raise TypeError(
-            "FoG/METRA train on environments wrapped in sb3_fog.FoGWrapper (it draws the skills and "
-            "scores the states); wrap your env: METRA('MlpPolicy', FoGWrapper(gym.make(...), skill_dim=...))"
+            "FoG/METRA train on environments wrapped in sb3_fog.SkillEnv (it draws the skills and scores the "
+            "states; sb3_fog.FoGWrapper, for stock SB3, holds one too); wrap your env: "
+            "METRA('MlpPolicy', SkillEnv(gym.make(...), skill_dim=...))"
         ) from error
     if any(space != skill_spaces[0] for space in skill_spaces):
         raise ValueError(f"all envs must share one skill space, got {skill_spaces}")
@@ -94,7 +96,7 @@ class METRA(SAC):
 
     Any score the env's wrapper computes is ignored, so METRA and FoG can train on the same env.
 
-    Pixel observations (FoGWrapper's ``{"pixels", "skill"}``, ``"MultiInputPolicy"``) get METRA's CNN
+    Pixel observations (SkillEnv's ``{"pixels", "skill"}``, ``"MultiInputPolicy"``) get METRA's CNN
     in every network (actor, each Q, phi) and a buffer that stores each frame once
     (:class:`sb3_fog.buffers.SkillDictReplayBuffer`); use ``gradient_steps=200`` and
     ``buffer_size=300_000`` there, as METRA does.
@@ -109,14 +111,15 @@ class METRA(SAC):
     Example::
 
         >>> import gymnasium as gym
-        >>> from sb3_fog import METRA, FoGWrapper
-        >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
+        >>> from sb3_fog import METRA, SkillEnv
+        >>> env = SkillEnv(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
         >>> model = METRA("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [64, 64]},
         ...               phi_net_arch=(64, 64)).learn(800)
 
     :param policy: ``"MlpPolicy"`` (METRA's networks, flat states), ``"MultiInputPolicy"`` (pixels)
         or a ``SACPolicy`` class.
-    :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env (or a VecEnv of them).
+    :param env: a :class:`sb3_fog.SkillEnv`-wrapped env (or a VecEnv of them; a :class:`sb3_fog.FoGWrapper`
+        works too, its reward switched off: the rewards are relabelled here).
     :param learning_rate: Adam learning rate of policy, Q, alpha, phi and lambda (METRA: 1e-4).
     :param buffer_size: replay buffer size (METRA: 1e6 for states).
     :param learning_starts: transitions collected before the first gradient step (METRA: 10,000).
@@ -263,7 +266,7 @@ class METRA(SAC):
             raise ValueError(
                 f"{type(self).__name__} does not train under VecNormalize: phi and the policy need fixed state "
                 "statistics (a running normaliser moves the states phi has embedded), and rewards are relabelled "
-                "with phi, not read from the env; use FoGWrapper(state_normalization='preset' or StateStatistics)"
+                "with phi, not read from the env; use SkillEnv(state_normalization='preset' or StateStatistics)"
             )
         skills = skill_space_of(env)
         space = self.observation_space
@@ -271,10 +274,10 @@ class METRA(SAC):
         pixels = isinstance(space, spaces.Dict) and set(space.spaces) == {"pixels", "skill"}
         if not (flat or pixels):
             raise TypeError(
-                f"{type(self).__name__} needs FoGWrapper's observations ([state, skill] or pixels + skill), got {space}"
+                f"{type(self).__name__} needs SkillEnv's observations ([state, skill] or pixels + skill), got {space}"
             )
-        # The buffer relabels every reward with the current phi: the wrapper's own reward is not needed.
-        env.env_method("set_intrinsic_reward", False)
+        # The buffer relabels every reward with the current phi: a FoGWrapper's own reward is not needed.
+        pass_task_reward(env)
         return skills
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
@@ -291,7 +294,7 @@ class METRA(SAC):
         if statistics != self.state_normalization:
             raise ValueError(
                 f"the new env normalises states with {statistics}, the model was trained with {self.state_normalization}: "
-                "build it with the same FoGWrapper(state_normalization=...)"
+                "build it with the same SkillEnv / FoGWrapper(state_normalization=...)"
             )
 
     def load_replay_buffer(self, path: str | Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
@@ -358,7 +361,7 @@ class METRA(SAC):
         self.train_freq = TrainFreq(steps, TrainFrequencyUnit.STEP)
 
     def _episode_limits(self) -> list[int | None]:
-        """Each env's time limit: FoGWrapper's ``max_episode_steps`` (an int from each worker; the spec
+        """Each env's time limit: SkillEnv's ``max_episode_steps`` (an int from each worker; the spec
         of a subprocess env would travel with everything in it, its score included), else the spec's."""
         assert self.env is not None
         if self.env.has_attr("max_episode_steps"):

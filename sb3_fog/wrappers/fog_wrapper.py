@@ -1,40 +1,37 @@
-"""FoGWrapper: skills, scores and FoG's intrinsic reward for any flat-Box Gymnasium env."""
+"""FoGWrapper: the stock-SB3 stack of a skill env and FoG's intrinsic reward, in one call."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from copy import deepcopy
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.envs.registration import EnvSpec, WrapperSpec
+import torch as th
+from gymnasium.envs.registration import EnvSpec
 
-from sb3_fog.envs.coordinates import StateCoordinates, state_coordinates_of
-from sb3_fog.envs.statistics import StateStatistics, preset_statistics
+from sb3_fog.envs.coordinates import StateCoordinates
+from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.networks import METRA_CNN_CHANNELS
+from sb3_fog.online_phi import derived_seed, seeded_phi_weights
 from sb3_fog.phi import MetraPhi
 from sb3_fog.scores.base import Score
-from sb3_fog.skills import DiscreteSkills, GaussianSkills, SkillSpace, make_skill_space
-from sb3_fog.wrappers.skill_observation import SkillObservation
+from sb3_fog.skills import SkillSpace
+from sb3_fog.wrappers.skill_env import SkillEnv, StateNormalizationArg, stack_spec
 from sb3_fog.wrappers.skill_reward import SkillReward
-from sb3_fog.wrappers.state_normalization import StateNormalization
-from sb3_fog.wrappers.state_scoring import StateScoring
 
-#: Hidden widths (and, on frames, conv widths) of the default phi of a wrapper without intrinsic
-#: reward: it is never trained or read, and one conv layer fits frames of any size from 4 x 4.
-PLACEHOLDER_PHI_ARCH = (8,)
-PLACEHOLDER_CNN_CHANNELS = (8,)
+#: Mixed into a reset seed for the initial weights of a phi built without a seed.
+_PHI_WEIGHTS_STREAM = 0xF1
 
 
 class FoGWrapper(SkillReward):
     """Turns any Gymnasium env with a flat Box observation (or uint8 frames) into a FoG skill-discovery env.
 
-    It stacks three one-job wrappers: :class:`StateScoring` (f(s') every N-th step, if a score is
-    given) -> :class:`SkillObservation` (a skill per episode, observation ``[s, z]``) ->
-    (optionally :class:`StateNormalization`, METRA's fixed-statistics normaliser) ->
-    :class:`SkillReward` (reward ``f(s') (phi(s') - phi(s))^T z``, phi trained online). The result
-    works with stock SB3::
+    The stack ``SkillReward(SkillEnv(env))``: :class:`~sb3_fog.wrappers.SkillEnv` draws a skill per
+    episode, appends it to the observation, scores reached states and normalises states (the env
+    side every method uses); :class:`~sb3_fog.wrappers.SkillReward` on top returns FoG's reward
+    ``f(s') (phi(s') - phi(s))^T z`` from a phi it builds and, alone, trains online. The result works
+    with stock SB3::
 
         >>> import gymnasium as gym
         >>> from stable_baselines3 import SAC
@@ -46,10 +43,11 @@ class FoGWrapper(SkillReward):
     With several envs, or to save phi with the model, pass :class:`sb3_fog.PhiTrainingCallback` to
     ``learn``: it trains one phi for all envs and makes it ``model.phi``. Alone, this wrapper trains
     its own phi online (several envs without the callback each train their own, and it warns once).
-    :class:`sb3_fog.FoG` relabels rewards itself (faithful METRA/FoG).
+    :class:`sb3_fog.FoG` and the other skill methods relabel rewards themselves: give them a
+    ``SkillEnv`` (a ``FoGWrapper`` works too; they switch its reward off).
 
-    ``info`` carries ``state`` (raw state), ``skill``, ``score``, ``task_reward`` and
-    ``skill_reward``. :meth:`set_skill` fixes the skill for evaluation.
+    ``info`` carries the keys of :mod:`sb3_fog.info_keys` and ``skill_reward``. :meth:`set_skill`
+    fixes the skill for evaluation.
 
     :param env: the environment; its observation must be a 1-D Box, or uint8 frames ``(H, W, 3k)``
         (then the observation is a Dict ``{"pixels", "skill"}`` for ``"MultiInputPolicy"`` and phi
@@ -65,14 +63,11 @@ class FoGWrapper(SkillReward):
     :param state_normalization: normalise the state part of the observation with fixed statistics,
         as METRA does: ``"preset"`` (the env id's entry of :data:`sb3_fog.envs.statistics.STATE_STATISTICS`),
         a :class:`~sb3_fog.envs.statistics.StateStatistics` (or ``{"mean": [...], "std": [...]}``),
-        or ``None`` (raw states). Scores and
-        metrics always read the raw state.
+        or ``None`` (raw states). Scores and metrics always read the raw state.
     :param skills: a ready skill space (overrides ``skill_dim`` and ``discrete``).
-    :param intrinsic_reward: compute FoG's reward. ``False``: the env's own reward passes through and
-        phi is neither trained nor read (its default is a tiny placeholder), for rollouts of a trained
-        policy (evaluation, videos, demonstrations) and for :class:`sb3_fog.FoG` / ``METRA``, which
-        relabel rewards with their own phi (SB3's ``rollout/ep_rew_mean`` is then the env's return,
-        wherever SB3's ``Monitor`` sits). Observations and ``info`` are the same either way.
+    :param intrinsic_reward: compute FoG's reward. ``False``: no phi is built, and the env's own
+        reward passes through, as from a :class:`~sb3_fog.wrappers.SkillEnv` (what rollouts of a
+        trained policy and the methods that relabel rewards need).
     :param phi: a phi to use or share; by default a new one with ``phi_net_arch``.
     :param train_phi: train phi online (the stock-SAC path); off without ``intrinsic_reward``.
     :param phi_net_arch: hidden widths of the default phi (256, 256: SB3 SAC's default size).
@@ -87,7 +82,10 @@ class FoGWrapper(SkillReward):
     :param weighted_phi_objective: train the online phi on FoG's re-weighted objective (the paper's);
         ``False``: METRA's unweighted objective (an ablation).
     :param device: torch device of the default phi.
-    :param seed: seed of online phi minibatch sampling.
+    :param seed: seed of the default phi's initial weights and of online phi minibatch sampling.
+        ``None``: both come from the first seeded reset, as SB3 seeds its envs with the model's seed,
+        so ``SAC(..., seed=0)`` repeats a run (:class:`sb3_fog.PhiTrainingCallback` seeds the phi it
+        trains the same way).
     """
 
     def __init__(
@@ -99,7 +97,7 @@ class FoGWrapper(SkillReward):
         score: Score | None = None,
         score_every: int = 1,
         score_key: str | None = None,
-        state_normalization: str | StateStatistics | Mapping[str, Sequence[float]] | None = None,
+        state_normalization: StateNormalizationArg = None,
         skills: SkillSpace | None = None,
         intrinsic_reward: bool = True,
         phi: MetraPhi | None = None,
@@ -118,21 +116,18 @@ class FoGWrapper(SkillReward):
         # Recorded so that gymnasium can rebuild the whole stack (env checker, env.spec); taken first.
         arguments = {name: value for name, value in locals().items() if name not in ("self", "env", "__class__")}
         gym.utils.RecordConstructorArgs.__init__(self, **arguments, _disable_deepcopy=True)
-        skills = skills if skills is not None else make_skill_space(skill_dim, discrete, unit_length)
         self._given_env = env  # what env.spec builds on: the inner wrappers are FoGWrapper's own
-        inner: gym.Env = env
-        if score is not None:
-            inner = StateScoring(inner, score, score_every, score_key=score_key)
-        inner = SkillObservation(inner, skills)
-        if state_normalization is not None:
-            inner = StateNormalization(inner, _statistics(env, state_normalization))
-        if phi is None:
-            state_shape = inner.get_wrapper_attr("state_shape")
-            net_arch = phi_net_arch if intrinsic_reward else PLACEHOLDER_PHI_ARCH
-            channels = phi_cnn_channels if intrinsic_reward else PLACEHOLDER_CNN_CHANNELS
-            phi = MetraPhi(
-                state_shape, skills.dim, net_arch=net_arch, learning_rate=phi_learning_rate, cnn_channels=channels
-            ).to(device)
+        inner = SkillEnv(
+            env, skill_dim=skill_dim, discrete=discrete, unit_length=unit_length, score=score, score_every=score_every,
+            score_key=score_key, state_normalization=state_normalization, skills=skills,
+        )
+        #: whether phi is this wrapper's own, built without a seed and not yet seeded (see ``seed``)
+        self.default_phi_unseeded = False
+        if phi is None and intrinsic_reward:
+            phi = self._default_phi(inner.state_shape, inner.skill_space.dim, phi_net_arch, phi_cnn_channels, phi_learning_rate, seed)
+            phi = phi.to(device)
+            self.default_phi_unseeded = seed is None
+        self._weights_seed: int | None = None
         super().__init__(
             inner,
             phi,
@@ -147,6 +142,40 @@ class FoGWrapper(SkillReward):
         self.score = score
         self.set_intrinsic_reward(intrinsic_reward)
 
+    @staticmethod
+    def _default_phi(
+        state_shape: tuple[int, ...], skill_dim: int, net_arch: Sequence[int], cnn_channels: Sequence[int],
+        learning_rate: float, seed: int | None,
+    ) -> MetraPhi:
+        def build() -> MetraPhi:
+            return MetraPhi(state_shape, skill_dim, net_arch=net_arch, learning_rate=learning_rate, cnn_channels=cnn_channels)
+
+        if seed is None:
+            # Drawn from torch's generator as it is (SAC seeds it later); seeded at the first seeded reset.
+            return build()
+        with th.random.fork_rng(devices=[]):
+            th.manual_seed(seed)
+            return build()
+
+    def set_phi(self, phi: MetraPhi) -> None:
+        super().set_phi(phi)
+        self.default_phi_unseeded = False  # a phi from outside is seeded (or not) by whoever made it
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        if seed is not None and self.default_phi_unseeded and self._weights_seed is None:
+            self._weights_seed = seed
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        if self._weights_seed is not None:
+            # Before the first reward: the default phi's weights from the reset seed, if this env trains it
+            # itself (a PhiTrainingCallback, which detaches the trainer first, seeds the phi it takes).
+            if self.default_phi_unseeded and self.trainer is not None and self.trainer.memory.size == 0 and self.phi is not None:
+                seeded_phi_weights(self.phi, derived_seed(self._weights_seed, _PHI_WEIGHTS_STREAM))
+                self.default_phi_unseeded = False
+            self._weights_seed = None
+        return super().step(action)
+
     @property
     def spec(self) -> EnvSpec | None:
         """The given env's spec plus this wrapper alone: ``gym.make(env.spec)`` rebuilds the same stack.
@@ -156,84 +185,48 @@ class FoGWrapper(SkillReward):
         ``{"mean", "std"}``; a shared ``phi`` is state, not construction, and is left out), so
         ``env.spec.to_json()`` works unless a Python object such as a :class:`Score` is among them.
         """
-        if self._cached_spec is not None:
-            return self._cached_spec
-        base = self._given_env.spec
-        if base is None:
-            return None
-        own = WrapperSpec(name=self.class_name(), entry_point=f"{self.__module__}:{type(self).__name__}", kwargs=self._spec_kwargs())
-        spec = deepcopy(base)
-        spec.additional_wrappers += (own,)
-        self._cached_spec = spec
-        return spec
+        return stack_spec(self, self._given_env)
 
-    def _spec_kwargs(self) -> dict[str, Any]:
-        kwargs = dict(self._saved_kwargs)
-        kwargs["phi"] = None
-        skills = kwargs["skills"]
-        if skills is not None:
-            discrete = isinstance(skills, DiscreteSkills)
-            unit_length = not isinstance(skills, GaussianSkills)
-            if make_skill_space(skills.dim, discrete, unit_length) == skills:
-                kwargs.update(skill_dim=skills.dim, discrete=discrete, unit_length=unit_length, skills=None)
-        statistics = kwargs["state_normalization"]
-        if isinstance(statistics, StateStatistics):
-            kwargs["state_normalization"] = {"mean": list(statistics.mean), "std": list(statistics.std)}
+    def spec_kwargs(self) -> dict[str, Any]:
+        """This wrapper's constructor arguments as ``env.spec`` records them (JSON values where they can be)."""
+        skill_env: SkillEnv = self.env  # type: ignore[assignment]
+        kwargs = {**self._saved_kwargs, **skill_env.spec_kwargs(), "phi": None}
         for key in ("phi_net_arch", "phi_cnn_channels"):
             if isinstance(kwargs[key], tuple):
                 kwargs[key] = list(kwargs[key])
         return kwargs
 
     @property
-    def max_episode_steps(self) -> int | None:
-        """The time limit of the env this wrapper wraps (its spec's), or ``None`` if it has none.
+    def skill_env(self) -> SkillEnv:
+        """The env side of this stack, without the reward."""
+        return self.env  # type: ignore[return-value]
 
-        What :class:`sb3_fog.METRA` asks subprocess envs for to convert ``train_freq``: an int crosses
-        the pipe where the whole spec would carry the score with it (a CLIP model, for one).
-        """
-        spec = self._given_env.spec
-        return None if spec is None else spec.max_episode_steps
+    @property
+    def max_episode_steps(self) -> int | None:
+        """The time limit of the env this wrapper wraps (its spec's), or ``None`` if it has none."""
+        return self.skill_env.max_episode_steps
 
     def state_coordinates(self, score_key: str | None = None) -> StateCoordinates:
-        """Where the given env's raw state (or ``info[score_key]``) keeps its named coordinates, which
-        ready scores read (:func:`~sb3_fog.envs.coordinates.state_coordinates_of`)."""
-        return state_coordinates_of(self._given_env, score_key)
+        """Where the given env's raw state (or ``info[score_key]``) keeps its named coordinates (:meth:`SkillEnv.state_coordinates`)."""
+        return self.skill_env.state_coordinates(score_key)
 
     @property
     def state_normalization(self) -> StateStatistics | None:
         """The fixed statistics the state part of the observation is normalised with, if any."""
-        try:
-            return self.env.get_wrapper_attr("state_normalization")
-        except AttributeError:
-            return None
+        return self.skill_env.state_normalization
 
     @property
     def skill_space(self) -> SkillSpace:
-        return self.env.get_wrapper_attr("skill_space")
+        return self.skill_env.skill_space
 
     @property
     def state_dim(self) -> int:
-        return self.env.get_wrapper_attr("state_dim")
+        return self.skill_env.state_dim
 
     @property
     def state_shape(self) -> tuple[int, ...]:
-        return self.env.get_wrapper_attr("state_shape")
+        return self.skill_env.state_shape
 
     def set_skill(self, skill: np.ndarray | None) -> None:
         """Fix the skill of every following episode (``None``: draw one per episode again)."""
-        self.env.get_wrapper_attr("set_skill")(skill)
-
-
-def _statistics(env: gym.Env, state_normalization: str | StateStatistics | Mapping[str, Sequence[float]]) -> StateStatistics:
-    if isinstance(state_normalization, StateStatistics):
-        return state_normalization
-    if isinstance(state_normalization, Mapping):
-        if set(state_normalization) != {"mean", "std"}:
-            raise ValueError(f"state_normalization as a mapping needs exactly 'mean' and 'std', got {sorted(state_normalization)}")
-        return StateStatistics(tuple(map(float, state_normalization["mean"])), tuple(map(float, state_normalization["std"])))
-    if state_normalization != "preset":
-        raise ValueError(
-            f"state_normalization must be 'preset', a StateStatistics or None, got {state_normalization!r}"
-        )
-    spec = env.unwrapped.spec
-    return preset_statistics(spec.id if spec is not None else None)
+        self.skill_env.set_skill(skill)
