@@ -14,8 +14,8 @@ README "DADS on state-based Ant"; ``iod/dads.py``, the skill dynamics built in `
   the non-terminal transitions of the minibatch (the last step of each trajectory is terminal);
 * ``_update_rewards`` with L = ``num_alt_samples`` = 100 skills z_i drawn from the prior for every
   transition: ``r = log(L + 1) - log(1 + sum_i exp(clip(log q(s'|s,z_i) - log q(s'|s,z), -50, 50)))``
-  ``= log q(s'|s,z) - log((q(s'|s,z) + sum_i q(s'|s,z_i)) / (L + 1))``, DADS's eq. 7 with the skill's
-  own likelihood among the L + 1 in the marginal;
+  ``= log q(s'|s,z) - log((q(s'|s,z) + sum_i q(s'|s,z_i)) / (L + 1))``, the DADS paper's reward with
+  the skill's own likelihood among the L + 1 of the marginal (the paper averages the L alone);
 * ``_train_components``: skill-dynamics step, then the rewards with the UPDATED dynamics, then
   METRA's SAC step, all on one minibatch of the replay buffer (off-policy: the METRA code's DADS
   never trains on-policy), which is :meth:`sb3_fog.METRA.train`'s order.
