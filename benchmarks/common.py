@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import torch as th
@@ -28,8 +29,10 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from sb3_fog import METRA, FoG, FoGWrapper
 from sb3_fog.envs import HALFCHEETAH_ID
-from sb3_fog.reevaluation import cpu_model
-from sb3_fog.scores import Score, halfcheetah_front_tip_upright
+from sb3_fog.scores import halfcheetah_front_tip_upright
+
+if TYPE_CHECKING:
+    from sb3_fog.scores import Score
 
 __all__ = [
     "EPISODE", "EPOCH", "RESULTS", "TRAJECTORIES", "build_halfcheetah", "build_timing_model", "cpu_model", "load_average",
@@ -130,6 +133,19 @@ def build_timing_model(method: str, width: int, n_envs: int, seed: int, learning
     return build_halfcheetah(method, width, n_envs=n_envs, skill_dim=16, score=score, score_every=2,
                              state_normalization="preset", learning_starts=learning_starts, seed=seed, bf16=bf16,
                              plain_adam=plain_adam)
+
+
+def cpu_model() -> str:
+    """``lscpu``'s model line, as the run folders name a CPU (:func:`sb3_fog.reevaluation.cpu_model`).
+
+    An older sb3_fog on ``PYTHONPATH`` (the before side of a comparison) may lack that function:
+    then the platform's processor name.
+    """
+    try:
+        from sb3_fog.reevaluation import cpu_model as library_cpu_model
+    except ImportError:
+        return platform.processor() or platform.machine() or "unknown CPU"
+    return library_cpu_model()
 
 
 def load_average() -> float | None:
