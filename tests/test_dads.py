@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 import torch as th
 from conftest import tiny_fog
+from stable_baselines3.common.vec_env import DummyVecEnv
 from test_diayn import point_env, set_linear
 
 from sb3_fog import DADS, FoG, GaussianSkills, GuidedDADS
 from sb3_fog.dads import SkillDynamics, sample_skills
 from sb3_fog.scores import point_north
 from sb3_fog.skills import ContinuousSkills, DiscreteSkills
+from sb3_fog.wrappers import VecStateScoring
 
 LOG_2PI = math.log(2 * math.pi)
 
@@ -141,6 +143,8 @@ def test_masked_loss_is_the_codes_mean_over_non_terminal_transitions():
 def test_guided_dads_needs_a_score_and_inputs_are_checked():
     with pytest.raises(ValueError, match="has no score"):
         tiny_fog(point_env(unit_length=False), algorithm=GuidedDADS)
+    batched = VecStateScoring(DummyVecEnv([lambda: point_env(unit_length=False)]), point_north())
+    tiny_fog(batched, algorithm=GuidedDADS)  # scored per batch of envs (the CLI's LLM scores): no error
     with pytest.raises(TypeError, match="FoGWrapper"):
         DADS("MlpPolicy", gym.make("sb3_fog/PointNav-v0"))
     with pytest.raises(ValueError, match="flat states"):

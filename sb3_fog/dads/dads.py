@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.vec_env import unwrap_vec_wrapper
 from torch import nn
 from torch.nn import functional as F
 
@@ -37,6 +38,7 @@ from sb3_fog.metra.metra import METRA, Samples
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi, PhiLosses, build_mlp
 from sb3_fog.skills import DiscreteSkills, GaussianSkills, SkillSpace
+from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
 LOG_2PI = math.log(2 * math.pi)
 
@@ -59,10 +61,9 @@ def sample_skills(skill_space: SkillSpace, n: int, device: th.device | str = "cp
 
 def require_score(model: METRA) -> None:
     """Refuse to build a guided method on envs without a score: it would train the unguided one unseen."""
-    if model.env is None:
+    if model.env is None or unwrap_vec_wrapper(model.env, VecStateScoring) is not None:  # scored per batch of envs
         return
-    scores = model.env.get_attr("score")
-    if all(score is None for score in scores):
+    if all(score is None for score in model.env.get_attr("score")):
         name = type(model).__name__
         raise ValueError(
             f"{name} multiplies its method's reward by the score f(s') of the reached state, and the env has "
