@@ -21,6 +21,7 @@ from gymnasium import spaces
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.evaluation import Predictor
+from sb3_fog.info_keys import RAW_OBSERVATION, SKILL
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 
 
@@ -63,7 +64,7 @@ class GoalReaching(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.goal = np.zeros(len(self.layout.position_dims), dtype=np.float32)
 
     def position(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        state = info.get(self.layout.state_key, obs if self.layout.state_key == "state" else None)
+        state = info.get(self.layout.state_key, obs if self.layout.state_key == RAW_OBSERVATION else None)
         if state is None:
             raise KeyError(f"GoalReaching reads the position from info[{self.layout.state_key!r}], which the env does not give")
         return np.asarray(state, dtype=np.float32)[list(self.layout.position_dims)]
@@ -186,7 +187,7 @@ class SkillSelection(gym.Wrapper):
             total += float(reward)
             if terminated or truncated:
                 break
-        info["skill"] = skill
+        info[SKILL] = skill
         if self.time_left and truncated and not terminated:
             # the observation shows the time running out, so the time limit is the task's end
             terminated, truncated, info["time_limit"] = True, False, True

@@ -5,7 +5,6 @@ For saved model files (loading, the `sb3-fog eval` command line) see :mod:`sb3_f
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -14,6 +13,7 @@ import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.statistics import check_same_state_normalization
+from sb3_fog.info_keys import RAW_OBSERVATION, raw_observation_of, score_of, task_reward_of
 from sb3_fog.metrics import (
     Region,
     flip_percentage,
@@ -27,6 +27,7 @@ from sb3_fog.metrics import (
 )
 from sb3_fog.phi import MetraPhi
 from sb3_fog.phi_training import attach_phi
+from sb3_fog.wrappers.access import computes_intrinsic_reward, set_skill, skill_space_of
 
 
 class Predictor(Protocol):
@@ -89,11 +90,7 @@ class SkillEvaluation:
 def use_model_phi(model: Any, env: gym.Env) -> None:
     """Let ``env``'s reward read ``model.phi``, frozen, if the model has one and the env computes a reward."""
     phi = getattr(model, "phi", None)
-    try:
-        computes_reward = env.get_wrapper_attr("intrinsic_reward")
-    except AttributeError:
-        return
-    if isinstance(phi, MetraPhi) and computes_reward:
+    if isinstance(phi, MetraPhi) and computes_intrinsic_reward(env):
         attach_phi(env, phi)
 
 
@@ -103,26 +100,26 @@ def rollout_skills(
     skills: np.ndarray,
     deterministic: bool = True,
     seed: int = 0,
-    state_key: str = "state",
+    state_key: str = RAW_OBSERVATION,
 ) -> list[SkillTrajectory]:
     """Run one episode per skill with the skill fixed (``model=None``: uniform random actions).
 
     :param model: anything with SB3's ``predict`` (a trained SAC / FoG), or ``None``.
-    :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env (not vectorised).
+    :param env: a :class:`sb3_fog.SkillEnv` (or :class:`sb3_fog.FoGWrapper`)-wrapped env (not vectorised).
     :param skills: shape ``(n, D)``.
     :param deterministic: use the policy's mean action (METRA's evaluation).
     :param seed: episode ``i`` is reset with seed ``seed + i``.
     :param state_key: the info key recorded as the trajectory's states (``"true_state"`` for pixel
         envs, so that frames are not kept).
     """
-    set_skill: Callable[[np.ndarray | None], None] = env.get_wrapper_attr("set_skill")
+    skill_space_of(env)  # a clear error for an env that cannot fix skills
     action_rng = np.random.default_rng(seed)
     trajectories = []
     try:
         for index, skill in enumerate(skills):
-            set_skill(skill)
+            set_skill(env, skill)
             obs, info = env.reset(seed=seed + index)
-            states, scores, rewards = [info[state_key]], [], []
+            states, scores, rewards = [raw_observation_of(info, state_key)], [], []
             tasks = set(info.get("tasks_achieved", ()))
             done = False
             while not done:
@@ -132,16 +129,16 @@ def rollout_skills(
                 else:
                     action, _ = model.predict(obs, deterministic=deterministic)
                 obs, _, terminated, truncated, info = env.step(action)
-                states.append(info[state_key])
-                scores.append(info.get("score", 1.0))
-                rewards.append(info.get("task_reward", 0.0))
+                states.append(raw_observation_of(info, state_key))
+                scores.append(score_of(info))
+                rewards.append(task_reward_of(info))
                 tasks.update(info.get("tasks_achieved", ()))
                 done = terminated or truncated
             trajectories.append(
                 SkillTrajectory(np.asarray(skill), np.stack(states), np.asarray(scores), np.asarray(rewards), tasks)
             )
     finally:
-        set_skill(None)
+        set_skill(env, None)
     return trajectories
 
 
@@ -163,14 +160,14 @@ def evaluate_skills(
     Example::
 
         >>> import gymnasium as gym
-        >>> from sb3_fog import FoGWrapper
-        >>> env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
+        >>> from sb3_fog import SkillEnv
+        >>> env = SkillEnv(gym.make("sb3_fog/PointNav-v0"), skill_dim=2)
         >>> result = evaluate_skills(None, env, n_skills=4, region=lambda cells: cells[:, 1] > 0)
         >>> result.state_coverage > 0
         True
 
     :param model: the policy (``None``: uniform random actions, a baseline).
-    :param env: a FoGWrapper-wrapped env; it must normalise states as the model's training env did
+    :param env: a :class:`sb3_fog.SkillEnv` (or FoGWrapper)-wrapped env; it must normalise states as the model's training env did
         (``ValueError`` otherwise). If it computes FoG's reward and the model has a ``phi`` (a stock
         model trained with :class:`sb3_fog.PhiTrainingCallback`), it reads that phi, frozen.
     :param n_skills: number of evaluation skills (METRA: 48).
@@ -184,7 +181,7 @@ def evaluate_skills(
     check_same_state_normalization(model, env)
     use_model_phi(model, env)
     layout = layout or layout_of(env)
-    skills = env.get_wrapper_attr("skill_space").evaluation_skills(n_skills, np.random.default_rng(seed))
+    skills = skill_space_of(env).evaluation_skills(n_skills, np.random.default_rng(seed))
     trajectories = rollout_skills(model, env, skills, deterministic=deterministic, seed=seed, state_key=layout.state_key)
     positions = [t.states[:, list(layout.position_dims)] for t in trajectories]
     flips = upside_down = max_pitches = None

@@ -104,3 +104,74 @@ def test_state_normalization_as_a_mapping_is_checked():
         FoGWrapper(gym.make("sb3_fog/PointNav-v0"), state_normalization={"mean": [0.0, 0.0]})
     with pytest.raises(ValueError, match="finite"):
         FoGWrapper(gym.make("sb3_fog/PointNav-v0"), state_normalization={"mean": [0.0, 0.0], "std": [0.0, 1.0]})
+
+
+def stock_single_run(torch_seed):
+    """SAC(seed=0) on one FoGWrapper built without a seed, after torch was left in another state."""
+    import torch as th
+
+    th.manual_seed(torch_seed)  # what ran before: the wrapper's phi is built from this state
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(alpha=0.0), phi_net_arch=(16,),
+                     phi_learning_starts=64, phi_batch_size=32)
+    model = SAC("MlpPolicy", env, learning_starts=64, batch_size=32, policy_kwargs={"net_arch": [16]}, seed=0)
+    model.learn(200)
+    return env.phi, model
+
+
+def test_sac_seed_repeats_a_stock_run_whatever_torch_held_before():
+    import torch as th
+
+    phi_a, model_a = stock_single_run(1)
+    phi_b, model_b = stock_single_run(2)
+    assert phi_a.lambda_value != 30.0  # phi was trained
+    for a, b in zip(phi_a.state_dict().values(), phi_b.state_dict().values()):
+        assert th.equal(a, b)
+    for a, b in zip(model_a.policy.state_dict().values(), model_b.policy.state_dict().values()):
+        assert th.equal(a, b)
+
+
+def test_an_explicit_seed_fixes_phi_at_construction():
+    import torch as th
+
+    def built(torch_seed, seed):
+        th.manual_seed(torch_seed)
+        return FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(8,), seed=seed).phi
+
+    same = built(1, seed=3), built(2, seed=3)
+    assert all(th.equal(a, b) for a, b in zip(same[0].state_dict().values(), same[1].state_dict().values()))
+    other = built(1, seed=4)
+    assert not th.equal(same[0].net[0].weight, other.net[0].weight)
+    # the global generator is left as it was: the wrapper's seed does not reseed the user's torch
+    th.manual_seed(5)
+    expected = th.rand(1)
+    th.manual_seed(5)
+    built(5, seed=3)
+    assert th.equal(th.rand(1), expected)
+
+
+def test_rollout_env_has_no_phi_and_refuses_a_reward_it_cannot_compute():
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, intrinsic_reward=False)
+    assert env.phi is None and env.trainer is None
+    with pytest.raises(ValueError, match="no phi"):
+        env.set_intrinsic_reward(True)
+    with pytest.raises(ValueError, match="no phi"):
+        env.set_phi_training(True)
+
+
+def test_is_the_stack_of_a_skill_env_and_the_reward():
+    from sb3_fog.wrappers import IntrinsicReward, SkillEnv
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(8,))
+    assert isinstance(env, IntrinsicReward) and isinstance(env.env, SkillEnv)
+    assert env.skill_env.skill_space is env.skill_space
+
+
+def test_metra_switches_a_fog_wrapper_to_the_task_reward():
+    from sb3_fog import METRA
+
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, phi_net_arch=(8,))
+    METRA("MlpPolicy", env, learning_starts=10, policy_kwargs={"net_arch": [8]}, phi_net_arch=(8,))
+    assert not env.intrinsic_reward
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.zeros(2, dtype=np.float32))
+    assert reward == info["task_reward"] and "skill_reward" not in info

@@ -232,3 +232,27 @@ def test_loaded_phi_of_the_wrong_shape_is_refused(tmp_path):
     loaded.set_env(other)
     with pytest.raises(ValueError, match="phi maps"):
         loaded.learn(10, callback=PhiTrainingCallback(), reset_num_timesteps=False)
+
+
+def stock_callback_run(torch_seed):
+    th.manual_seed(torch_seed)  # what ran before: the envs' phis are built from this state
+    env = make_vec_env(make_point, n_envs=2)
+    model = SAC("MlpPolicy", env, **SMALL)  # seed 0
+    model.learn(300, callback=PhiTrainingCallback())
+    return model
+
+
+def test_the_model_seed_repeats_a_run_with_an_unseeded_callback():
+    first, second = stock_callback_run(1), stock_callback_run(2)
+    assert first.phi.lambda_value != pytest.approx(30.0)
+    assert same_weights(weights(first.phi), weights(second.phi))
+    assert same_weights(first.policy.state_dict(), second.policy.state_dict())
+
+
+def test_an_explicit_callback_seed_keeps_the_envs_phi():
+    # PhiTrainingCallback(seed=...) takes the first env's phi as it was built (the user seeded it).
+    env = make_vec_env(make_point, n_envs=2)
+    initial = weights(env.get_attr("phi", indices=[0])[0])
+    model = SAC("MlpPolicy", env, learning_starts=1_000, policy_kwargs={"net_arch": [16]}, seed=0)
+    model.learn(2, callback=PhiTrainingCallback(seed=0))
+    assert same_weights(weights(model.phi), initial)
