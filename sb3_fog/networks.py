@@ -28,10 +28,8 @@ class _SigmoidTanh(th.autograd.Function):
 class FastTanh(nn.Module):
     """``tanh(x)`` computed as ``2 sigmoid(2x) - 1``: a drop-in for ``nn.Tanh`` where PyTorch's tanh is slow.
 
-    On an AVX2 CPU (2-vCPU AMD EPYC, torch 2.14) ``th.tanh`` of a 256 x 256 batch took 218 us and
-    this 91 us; it differs from ``th.tanh`` by at most ~2e-7 (a few float32 ulps), so results are not
-    bit-identical to ``nn.Tanh``'s. Experimental: no learning check yet (``benchmarks/RESULTS.md``,
-    "The matmul floor of a 2 x 256 gradient step").
+    It has tanh's backward and differs from ``th.tanh`` by a few float32 ulps, so results are not
+    bit-identical to ``nn.Tanh``'s. Experimental, off by default.
 
     Example (METRA's actor uses tanh)::
 

@@ -66,7 +66,7 @@ class PixelPointNavEnv(PointNavEnv):
     the frame, even by less than a pixel; outside the square the blob is cut off at the edge (the
     point's position is kept exactly). ``info["true_state"]`` is the position ``[x, y]``, which the
     metrics read. A cheap pixel env: no MuJoCo, no rendering backend; for tests and CPU-sized checks
-    that phi learns from frames (``benchmarks/pixel_learning_check.py``). Registered as
+    that phi learns from frames. Registered as
     ``sb3_fog/PixelPointNav-v0`` (50 steps per episode).
 
     Example::

@@ -8,8 +8,8 @@ are not. :func:`import_mujoco` configures, then imports. The pixel envs call it 
 anything, so ``import sb3_fog`` never needs a GL library.
 
 On a CPU, Mesa renders in software. MuJoCo's defaults (shadows, reflections, 4x multisampling, the
-skybox, finely tessellated primitives) cost ~50 ms per 64x64 frame there; :func:`make_fast_renderer`
-turns them down and renders several hundred to a thousand frames per second.
+skybox, finely tessellated primitives) are slow in software; :func:`make_fast_renderer` turns
+them down.
 
 Example::
 

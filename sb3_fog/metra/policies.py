@@ -61,11 +61,9 @@ class MetraPolicy(SACPolicy):
     :param optimizer_kwargs: its extra arguments; Adam gets ``fused=True`` unless they say otherwise
         (:func:`fused_adam_kwargs`).
     :param bf16_matmuls: run the actor's hidden layers and the Q networks under bf16 autocast
-        (:class:`AutocastSequential`; phi, the action head and every loss stay float32). Experimental:
-        on a CPU with AMX-BF16 a 2 x 1024 METRA gradient step took 0.67-0.72x the fp32 time
-        (``benchmarks/train_step_variants.py``), and METRA at 2 x 1024 ran 2.4x the official code's env steps per
-        second (1.4-1.6x in fp32); its only learning check is a small pixel one (one seed, learned alike). Refused on a CPU without
-        bf16 instructions (:func:`cpu_has_bf16`), where it would be slower.
+        (:class:`AutocastSequential`; phi, the action head and every loss stay float32). Experimental,
+        off by default; refused on a CPU without bf16 instructions (:func:`cpu_has_bf16`), where it
+        would be slower. Its timings and learning checks: docs/methods.md.
     Other parameters are those of ``SACPolicy``; ``net_arch`` defaults to ``[1024, 1024]``.
     """
 

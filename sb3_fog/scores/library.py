@@ -181,12 +181,11 @@ def halfcheetah_run_minus_flip_value(
 def halfcheetah_run_minus_flip_rescaled_value(
     state: np.ndarray, x_velocity_dim: int = HALFCHEETAH_X_VELOCITY_INDEX, pitch_dim: int = HALFCHEETAH_PITCH_INDEX
 ) -> float:
-    """The METRA+ score before issue 34: ``(r_run - r_flip + 1) / 2`` with ``r_run = min(|x velocity| / 10, 1)``.
+    """An earlier METRA+ score: ``(r_run - r_flip + 1) / 2`` with ``r_run = min(|x velocity| / 10, 1)``.
 
     Speed in either direction and ``r_run - r_flip`` rescaled from [-1, 1] to [0, 1]: an upright
-    cheetah standing still and one flipped at 10 m/s both score 0.5. The committed METRA+ results
-    (``benchmarks/RESULTS.md``) trained with it; kept to reproduce them
-    (``halfcheetah_run_minus_flip(rescaled=True)``).
+    cheetah standing still and one flipped at 10 m/s both score 0.5. Not the paper's score; kept to
+    reproduce results trained with it (``halfcheetah_run_minus_flip(rescaled=True)``; CHANGELOG.md).
     """
     run = min(abs(float(state[x_velocity_dim])) / RUN_SPEED, 1.0)
     flip = 0.0 if halfcheetah_is_upright(state, pitch_dim) else 1.0
