@@ -18,6 +18,7 @@ from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.video import VIDEO_SUFFIXES, EnvSource, RenderingUnavailable, record_skill_video, render_spec_of
+from sb3_fog.wrappers.access import is_skill_env, pass_task_reward, skill_space_of
 
 # A figure goes to TensorBoard only: the text formats cannot hold it.
 _FIGURE_EXCLUDE = ("stdout", "log", "json", "csv")
@@ -65,7 +66,7 @@ class SkillEvaluationCallback(BaseCallback):
         callback = SkillEvaluationCallback(eval_env, eval_freq=50_000, log_dir="runs/fog", video_freq=200_000)
         FoG("MlpPolicy", env, tensorboard_log="runs/fog").learn(2_000_000, callback=callback)
 
-    :param eval_env: a :class:`sb3_fog.FoGWrapper`-wrapped env with the model's skill space and
+    :param eval_env: a :class:`sb3_fog.SkillEnv` (or :class:`sb3_fog.FoGWrapper`)-wrapped env with the model's skill space and
         state normalisation (``ValueError`` otherwise; not the training env: evaluation must not cut
         training episodes). Its online reward is switched
         off: evaluation does not need it.
@@ -112,10 +113,8 @@ class SkillEvaluationCallback(BaseCallback):
             raise ValueError(f"need video_freq >= 0 and video_skills >= 1, got {video_freq} and {video_skills}")
         if video_suffix not in VIDEO_SUFFIXES:
             raise ValueError(f"video_suffix must be one of {VIDEO_SUFFIXES}, got {video_suffix!r}")
-        try:
-            eval_env.get_wrapper_attr("set_skill")
-        except AttributeError as error:
-            raise TypeError("eval_env must be wrapped in sb3_fog.FoGWrapper (it fixes the skills)") from error
+        if not is_skill_env(eval_env):
+            raise TypeError("eval_env must be wrapped in sb3_fog.SkillEnv or sb3_fog.FoGWrapper (it fixes the skills)")
         self.eval_env = eval_env
         self.eval_freq = eval_freq
         self.n_skills = n_skills
@@ -136,12 +135,12 @@ class SkillEvaluationCallback(BaseCallback):
     def _init_callback(self) -> None:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         model_skills = getattr(self.model, "skill_space", None)
-        env_skills = self.eval_env.get_wrapper_attr("skill_space")
+        env_skills = skill_space_of(self.eval_env)
         if model_skills is not None and model_skills != env_skills:
             raise ValueError(f"the eval env's skills {env_skills} differ from the model's {model_skills}")
         check_same_state_normalization(self.model, self.eval_env)
         # Rollouts ignore rewards: spare the eval env's phi its online updates.
-        self.eval_env.get_wrapper_attr("set_intrinsic_reward")(False)
+        pass_task_reward(self.eval_env)
         # The model's counter: SB3 sets the callback's own num_timesteps only from the first step on.
         # A run continued with learn(..., reset_num_timesteps=False) keeps the schedule of step 0.
         self._last_eval_step = self._last_video_step = self.model.num_timesteps
@@ -188,7 +187,7 @@ class SkillEvaluationCallback(BaseCallback):
 
     def record_video(self) -> Path | None:
         """Write a video of the first ``video_skills`` evaluation skills; ``None`` if the env cannot render."""
-        skill_space = self.eval_env.get_wrapper_attr("skill_space")
+        skill_space = skill_space_of(self.eval_env)
         skills = skill_space.evaluation_skills(self.n_skills, np.random.default_rng(self.seed))[: self.video_skills]
         path = self.log_dir / f"skills_{self.num_timesteps}{self.video_suffix}"
         try:

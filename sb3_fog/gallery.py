@@ -22,7 +22,7 @@ skills of the page are those of the run's final evaluation. The page has
 * one card per evaluation skill: its animation (an H.264 MP4 played by ``<video autoplay loop muted>``,
   or with ``format="gif"`` an animated GIF, rendered by :func:`sb3_fog.video.record_skill_video`), its trajectory (x-y, or x over time as in
   :func:`sb3_fog.plotting.plot_skill_trajectories`; the axes are shared by all cards), the score
-  f(s) of each step (``info["score"]`` of :class:`sb3_fog.FoGWrapper`, the config's score; 1 without
+  f(s) of each step (``info["score"]`` of :class:`sb3_fog.SkillEnv`, the config's score; 1 without
   one), with the skill vector as caption;
 * the run's curves: every scalar metric of ``eval/evaluations.jsonl`` over env steps, the final
   evaluation of ``metrics.json`` marked.
@@ -76,7 +76,8 @@ from sb3_fog.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
 from sb3_fog.saved_models import load_model
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 from sb3_fog.video import X264_PRESETS, RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
-from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
+from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
+from sb3_fog.wrappers.access import skill_space_of
 
 PAGE_FILE = "index.html"
 DEFAULT_FRAMES = 50
@@ -314,18 +315,18 @@ def first_line(error: BaseException) -> str:
 def render_env_factory(env: gym.Env, config: ExperimentConfig, settings: AnimationSettings) -> Callable[[], gym.Env]:
     """A factory of render envs that feed the policy what ``env`` feeds it (normalised states included).
 
-    :param env: the evaluation env (a FoGWrapper with the run's skills and state statistics).
+    :param env: the evaluation env (a SkillEnv with the run's skills and state statistics).
     :param config: the run's config (FR-SAC's policy takes no skill).
     :param settings: the frame size.
     """
     spec = render_spec_of(env)
-    skills: SkillSpace = env.get_wrapper_attr("skill_space")
+    skills = skill_space_of(env)
     statistics = state_normalization_of(env)
     render_kwargs = {"width": settings.width, "height": settings.height}
 
     def make() -> gym.Env:
         base = make_render_env(spec, render_kwargs)
-        wrapped: gym.Env = FoGWrapper(base, skills=skills, state_normalization=statistics, intrinsic_reward=False)
+        wrapped: gym.Env = SkillEnv(base, skills=skills, state_normalization=statistics)
         if config.method not in SKILL_METHODS:
             wrapped = SkillFreeObservation(wrapped, base.observation_space)
         return wrapped
@@ -794,7 +795,7 @@ def build_gallery(
         layout = layout_of(env)
         region = eval_region(config)
         evaluation = evaluate_skills(model, env, n_skills=n_skills, layout=layout, region=region, seed=seed, safe_region=region)
-        skill_space: SkillSpace = env.get_wrapper_attr("skill_space")
+        skill_space: SkillSpace = skill_space_of(env)
         if gl_problem is None:
             factory = render_env_factory(env, config, settings)
             animations, note = record_animations(model, factory, evaluation, skill_space, settings, seed)

@@ -53,7 +53,8 @@ from sb3_fog.reevaluation import cpu_name
 from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS, named_region
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
-from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
+from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
+from sb3_fog.wrappers.access import skill_space_of
 
 
 def detect_algorithm(path: Path) -> str:
@@ -191,9 +192,8 @@ def evaluate_saved_model(
     make_kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     base = make_env(spec, **make_kwargs)
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
-    env = FoGWrapper(
+    env: gym.Env = SkillEnv(  # rollouts ignore rewards: no phi
         base, skills=skill_space, score=READY_SCORES[score]() if score else None, state_normalization=statistics,
-        intrinsic_reward=False,  # rollouts ignore rewards
     )
     if skill_free:
         env = SkillFreeObservation(env, base.observation_space)
@@ -285,7 +285,7 @@ def _write_video(
     try:
         return record_skill_video(
             model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n, labels=labels,
-            skill_space=env.get_wrapper_attr("skill_space"), seed=seed,
+            skill_space=skill_space_of(env), seed=seed,
             state_normalization=state_normalization_of(env),  # the states the evaluation fed the policy
         )
     except RenderingUnavailable as error:

@@ -37,7 +37,8 @@ from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.evaluation import Predictor
 from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
-from sb3_fog.wrappers import FoGWrapper
+from sb3_fog.wrappers import SkillEnv
+from sb3_fog.wrappers.access import is_skill_env, pass_task_reward, set_skill, skill_space_of
 
 EnvSource = str | EnvSpec | Callable[[], gym.Env]
 
@@ -71,7 +72,7 @@ def render_spec_of(env: gym.Env) -> EnvSpec:
     """The spec that rebuilds ``env``'s base environment with its time limit, without its wrappers.
 
     The callback uses it to make render envs that match the evaluation env (e.g. one made with
-    ``gym.make(id, max_episode_steps=20)`` and wrapped in :class:`sb3_fog.FoGWrapper`).
+    ``gym.make(id, max_episode_steps=20)`` and wrapped in :class:`sb3_fog.SkillEnv`).
     """
     spec = env.unwrapped.spec
     if spec is None:
@@ -254,7 +255,7 @@ def record_skill_video(
     :param model: anything with SB3's ``predict`` on ``[s, z]`` observations; ``None``: random actions.
     :param env_id_or_factory: a registered id or :class:`EnvSpec` (made with
         ``render_mode="rgb_array"`` and ``render_kwargs``), or a factory returning an env in
-        ``rgb_array`` mode. A plain env is wrapped in :class:`sb3_fog.FoGWrapper` with the skill
+        ``rgb_array`` mode. A plain env is wrapped in :class:`sb3_fog.SkillEnv` with the skill
         space; an env that already is one is used as it is.
     :param skills: shape ``(n, D)``; the first ``max_skills`` are recorded.
     :param path: the ``.mp4`` or ``.gif`` file to write.
@@ -307,7 +308,7 @@ def record_skill_video(
             envs.append(_skill_env(make_render_env(env_id_or_factory, render_kwargs), skill_space, state_normalization))
         observations = []
         for index, (env, skill) in enumerate(zip(envs, skills, strict=True)):
-            env.get_wrapper_attr("set_skill")(skill)
+            set_skill(env, skill)
             _speed_up_mujoco(env)
             observations.append(env.reset(seed=seed + index)[0])
         # The first render creates each viewer; its scene flags can only be switched off after that.
@@ -353,12 +354,9 @@ def record_skill_video(
 
 
 def _skill_env(env: gym.Env, skill_space: SkillSpace, state_normalization: StateStatistics | None) -> gym.Env:
-    try:
-        env.get_wrapper_attr("set_skill")
-    except AttributeError:
-        # a video needs no reward
-        return FoGWrapper(env, skills=skill_space, state_normalization=state_normalization, intrinsic_reward=False)
-    if env.get_wrapper_attr("skill_space") != skill_space:
-        raise ValueError(f"the env's skills {env.get_wrapper_attr('skill_space')} differ from {skill_space}")
-    env.get_wrapper_attr("set_intrinsic_reward")(False)  # a video needs no reward
+    if not is_skill_env(env):
+        return SkillEnv(env, skills=skill_space, state_normalization=state_normalization)
+    if skill_space_of(env) != skill_space:
+        raise ValueError(f"the env's skills {skill_space_of(env)} differ from {skill_space}")
+    pass_task_reward(env)  # a video needs no reward
     return env
