@@ -62,7 +62,7 @@ job=${1:-}
 [ $# -gt 0 ] && shift
 case "$job" in
     setup) setup ;;
-    demo) setup && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/python" -m sb3_fog.demo "$@" ;;
+    demo) setup && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/python" -m sb3_fog demo "$@" ;;
     test) setup && test_system_packages && "$VENV/bin/python" -m pytest -n 2 -q "$@" ;;
     notebooks)
         # JupyterLab from the notebooks extra; the kernel is this venv's python (ipykernel, dev extra).

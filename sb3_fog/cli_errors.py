@@ -47,7 +47,7 @@ def reported_errors(prog: str) -> Iterator[None]:
 
     Example::
 
-        with reported_errors("python -m sb3_fog.judge"):
+        with reported_errors("sb3-fog judge"):
             export_questionnaire(...)
 
     :param prog: the command's name, the start of the line.

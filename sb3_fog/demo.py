@@ -1,12 +1,12 @@
 """A short demo on the embedded point environment: METRA vs FoG ("stay north") vs random actions.
 
-Run ``python -m sb3_fog.demo`` (or ``./run.sh demo``). It trains METRA and FoG with a "stay in the
-north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic skills of each and of a
-random policy, prints state coverage and the share of coverage in the north, and writes a figure of
-the skills' trajectories to ``demo_skills.png``. The same function backs the learning benchmark
-(``benchmarks/learning_point.py``) at a larger budget.
+Run ``sb3-fog demo`` (or ``./run.sh demo``; ``python -m sb3_fog.demo`` is the same). It trains METRA
+and FoG with a "stay in the north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic
+skills of each and of a random policy, prints state coverage and the share of coverage in the north,
+and writes a figure of the skills' trajectories to ``demo_skills.png``. The same function backs the
+learning benchmark (``benchmarks/learning_point.py``) at a larger budget.
 
-``python -m sb3_fog.demo --pretrained`` trains nothing: it evaluates the trained HalfCheetah models
+``sb3-fog demo --pretrained`` trains nothing: it evaluates the trained HalfCheetah models
 committed under ``models/`` (METRA and FoG, "do not flip over") as their runs' configs say, prints
 their flips and coverage, and draws their skills side by side (``halfcheetah_skills.png``). That is a
 re-evaluation: each line and panel names the CPU it ran on and what the run recorded in its
@@ -144,8 +144,13 @@ def show_pretrained(out: str, models_dir: Path = MODELS_DIR) -> list[tuple[str, 
     return results
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str = "sb3-fog demo") -> None:
+    """Entry point of ``sb3-fog demo`` (and ``python -m sb3_fog.demo``).
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    :param prog: the command's name in its usage and messages.
+    """
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--timesteps", type=int, default=12_000, help="env steps per method")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None, help="where to write the figure (default demo_skills.png, "
@@ -171,4 +176,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m sb3_fog.demo")

@@ -1,7 +1,7 @@
 """Re-evaluations of saved models: which CPU ran them, and how they compare with what the run recorded.
 
 A run writes the metrics of its final evaluation to ``metrics.json``. Evaluating its ``model.zip``
-again (``python -m sb3_fog.demo --pretrained``, ``sb3-fog eval``, ``sb3-fog gallery``, notebook 02)
+again (``sb3-fog demo --pretrained``, ``sb3-fog eval``, ``sb3-fog gallery``, notebook 02)
 rolls out the same skills from the same reset seeds with the policy's mean action, and on the machine
 the run trained on it gives the same numbers. On another CPU it need not: torch and MuJoCo pick other
 kernels there (AVX2 instead of AVX-512 code paths, other BLAS / oneDNN blocking), which round in

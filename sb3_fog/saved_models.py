@@ -2,12 +2,12 @@
 eval`` command line): metrics, a figure of its skills and a video. The library's evaluation, for a
 model in memory, is :mod:`sb3_fog.evaluation` (:func:`sb3_fog.evaluate_skills`).
 
-Usage (``sb3-fog eval`` takes the same arguments, and reads them from the run's config when the
-model lies in a run folder)::
+Usage (``python -m sb3_fog.saved_models`` is the same, except that ``sb3-fog eval`` reads the
+arguments left out from the run's config when the model lies in a run folder)::
 
-    python -m sb3_fog.saved_models fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
-    python -m sb3_fog.saved_models fog_ant.zip --env sb3_fog/Ant-v0 --region north --score ant_north
-    python -m sb3_fog.saved_models sac_point.zip --env sb3_fog/PointNav-v0 --algo sac --skill-dim 2
+    sb3-fog eval fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
+    sb3-fog eval fog_ant.zip --env sb3_fog/Ant-v0 --region north --score ant_north
+    sb3-fog eval sac_point.zip --env sb3_fog/PointNav-v0 --algo sac --skill-dim 2
 
 It loads the model (``FoG`` / ``METRA`` / SB3 ``SAC``, on the CPU), rolls out ``--n-skills``
 deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to ``--out``:
@@ -293,10 +293,8 @@ def _write_video(
         return None
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m sb3_fog.saved_models", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def build_parser(prog: str = "sb3-fog eval") -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("model", help="the saved model (.zip)")
     parser.add_argument("--env", required=True, help="registered env id, e.g. sb3_fog/HalfCheetah-v0")
     parser.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help="default: read from the file")
@@ -315,9 +313,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Command line entry point (see the module docstring); bad input exits with status 2 and a message."""
-    parser = build_parser()
+def main(argv: list[str] | None = None, prog: str = "sb3-fog eval") -> None:
+    """Command line entry point (see the module docstring); bad input exits with status 2 and a message.
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    :param prog: the command's name in its usage and messages.
+    """
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     th.set_num_threads(1)  # one observation at a time: one thread is fastest on small CPUs
     try:
@@ -336,4 +338,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m sb3_fog.saved_models")

@@ -67,7 +67,7 @@ def test_judge_export_of_an_env_that_cannot_render_is_one_line(models, tmp_path,
     with pytest.raises(SystemExit) as exit_info:
         judge_main(arguments)
     assert exit_info.value.code == 1
-    one_error_line(capsys, "python -m sb3_fog.judge export", "RenderingUnavailable: sb3_fog/PointNav-v0 cannot render")
+    one_error_line(capsys, "sb3-fog judge export", "RenderingUnavailable: sb3_fog/PointNav-v0 cannot render")
 
 
 def test_a_missing_backend_keeps_the_metrics_and_raises_rendering_backend_error(models, tmp_path, capsys, monkeypatch):
@@ -78,7 +78,7 @@ def test_a_missing_backend_keeps_the_metrics_and_raises_rendering_backend_error(
         sb3_fog_main(["eval", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2",
                       "--video-skills", "1", "--out", str(out)])
     assert exit_info.value.code == 1
-    one_error_line(capsys, "python -m sb3_fog.saved_models", "RenderingBackendError: MUJOCO_GL='osmesa', but the osmesa libraries")
+    one_error_line(capsys, "sb3-fog eval", "RenderingBackendError: MUJOCO_GL='osmesa', but the osmesa libraries")
     report = json.loads((out / "metrics.json").read_text())  # written before the video was tried
     assert "state_coverage" in report["metrics"] and "video" not in report["files"]
 
@@ -90,7 +90,7 @@ def test_a_bogus_backend_in_judge_export_is_one_line(models, tmp_path, capsys, m
         judge_main(["export", "--model", "A", cheetah, "--model", "B", cheetah, "--env", "sb3_fog/HalfCheetah-v0",
                     "--intention", "twisted", "--pairs", "1", "--out", str(tmp_path / "study")])
     assert exit_info.value.code == 1
-    one_error_line(capsys, "python -m sb3_fog.judge export", "RenderingBackendError: MUJOCO_GL='bogus' is not a MuJoCo")
+    one_error_line(capsys, "sb3-fog judge export", "RenderingBackendError: MUJOCO_GL='bogus' is not a MuJoCo")
 
 
 def test_an_opengl_error_at_the_first_frame_is_a_rendering_backend_error(monkeypatch, tmp_path):
@@ -112,7 +112,7 @@ def test_an_opengl_error_at_the_first_frame_is_a_rendering_backend_error(monkeyp
 def test_a_bogus_backend_stops_eval_with_one_line_before_mujoco_is_imported(models, tmp_path):
     # MuJoCo checks MUJOCO_GL when it is imported, which only a fresh process shows
     environment = {**os.environ, "MUJOCO_GL": "bogus"}
-    command = [sys.executable, "-m", "sb3_fog.saved_models", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0",
+    command = [sys.executable, "-m", "sb3_fog", "eval", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0",
                "--n-skills", "2", "--video-skills", "0", "--out", str(tmp_path / "eval")]
     result = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=300)
     assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
@@ -124,7 +124,7 @@ def test_validate_with_a_bogus_backend_is_one_line(tmp_path):
     # one has imported mujoco already.
     config = Path(__file__).resolve().parents[1] / "configs" / "halfcheetah_noflip.yaml"
     result = subprocess.run(
-        [sys.executable, "-m", "sb3_fog.experiments.cli", "validate", str(config), "--profile", "cpu"],
+        [sys.executable, "-m", "sb3_fog", "validate", str(config), "--profile", "cpu"],
         capture_output=True, text=True, timeout=120, cwd=tmp_path, env={**os.environ, "MUJOCO_GL": "bogus"},
     )
     lines = [line for line in result.stderr.splitlines() if line.strip() and "WARNING" not in line]

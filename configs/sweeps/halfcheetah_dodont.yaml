@@ -20,15 +20,15 @@
 # benchmarks/results/halfcheetah_noflip/dodont_networks_seed{1,2}.json; each run's metrics.json
 # records the SHA-256 of the network it read (run.score_files; seed 2 on).
 #   R="--env sb3_fog/HalfCheetahFrames-v0 --frames-key frames --keep-score halfcheetah_not_flipped"
-#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed1/model.zip $R \
+#   sb3-fog dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed1/model.zip $R \
 #       --episodes 4 --keep desirable --out runs/dodont/do.npz
-#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed0/model.zip $R \
+#   sb3-fog dodont record --model runs/halfcheetah_noflip/default-metra_plus-seed0/model.zip $R \
 #       --episodes 2 --keep undesirable --out runs/dodont/dont_metra_plus.npz
-#   python -m sb3_fog.dodont record --model runs/halfcheetah_noflip/default-lsd-seed0/model.zip $R \
+#   sb3-fog dodont record --model runs/halfcheetah_noflip/default-lsd-seed0/model.zip $R \
 #       --episodes 2 --keep undesirable --out runs/dodont/dont_lsd.npz
 #   D="--do runs/dodont/do.npz --dont runs/dodont/dont_metra_plus.npz runs/dodont/dont_lsd.npz --batch-size 256"
-#   python -m sb3_fog.dodont train $D --out runs/dodont/instruction.pt
-#   python -m sb3_fog.dodont train $D --relabel-recorded --out runs/dodont/instruction_plus.pt
+#   sb3-fog dodont train $D --out runs/dodont/instruction.pt
+#   sb3-fog dodont train $D --relabel-recorded --out runs/dodont/instruction_plus.pt
 #
 # Then the sweep (paths are relative to the working directory: run it from the repository root):
 #   sb3-fog sweep configs/sweeps/halfcheetah_dodont.yaml --set epochs=1000 --workers 2 --out runs/halfcheetah_noflip

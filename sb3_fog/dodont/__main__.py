@@ -1,22 +1,23 @@
 """DoDont's demonstrations and instruction network from the command line.
 
 Record "do" and "don't" videos from saved models (or random actions), then train the instruction
-network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` score loads::
+network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` score loads
+(``python -m sb3_fog.dodont`` is the same command)::
 
-    python -m sb3_fog.dodont record --model runs/fog/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
+    sb3-fog dodont record --model runs/fog/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
         --frames-key frames --episodes 4 --keep desirable --keep-score halfcheetah_not_flipped --out demos/do.npz
-    python -m sb3_fog.dodont record --model runs/metra/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
+    sb3-fog dodont record --model runs/metra/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
         --frames-key frames --episodes 4 --keep undesirable --keep-score halfcheetah_not_flipped --out demos/dont.npz
-    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --out demos/instruction.pt
+    sb3-fog dodont train --do demos/do.npz --dont demos/dont.npz --out demos/instruction.pt
     # DoDont+: relabel the demonstration pairs by a score of the reached frame first
-    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-score pixel_cheetah_left_floor \\
+    sb3-fog dodont train --do demos/do.npz --dont demos/dont.npz --relabel-score pixel_cheetah_left_floor \\
         --out demos/instruction_plus.pt
     # ... or by the state score that picked the episodes (stored by record --keep-score)
-    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont.npz --relabel-recorded --out demos/instruction_plus.pt
+    sb3-fog dodont train --do demos/do.npz --dont demos/dont.npz --relabel-recorded --out demos/instruction_plus.pt
     # either judge's labels are kept with probability --label-accuracy (default 0.7, the paper's CLIP
     # labels) and flipped otherwise; the report gives the labels' and the network's accuracy by the judge
     # videos of several models: several files after --do / --dont
-    python -m sb3_fog.dodont train --do demos/do.npz --dont demos/dont_a.npz demos/dont_b.npz --out demos/instruction.pt
+    sb3-fog dodont train --do demos/do.npz --dont demos/dont_a.npz demos/dont_b.npz --out demos/instruction.pt
 """
 
 from __future__ import annotations
@@ -147,8 +148,8 @@ def train(args: argparse.Namespace) -> dict:
             "reached_target": report.reached_target, **metadata}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m sb3_fog.dodont", description=__doc__,
+def build_parser(prog: str = "sb3-fog dodont") -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     rec = commands.add_parser("record", help="record demonstration videos from a saved model or random actions")
@@ -186,9 +187,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    """Entry point; a score or an env that fails (ScoreError, RenderingUnavailable, ...) is one line on stderr."""
-    parser = build_parser()
+def main(argv: Sequence[str] | None = None, prog: str = "sb3-fog dodont") -> None:
+    """Entry point; a score or an env that fails (ScoreError, RenderingUnavailable, ...) is one line on stderr.
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    :param prog: the command's name in its usage and messages.
+    """
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     with reported_errors(f"{parser.prog} {args.command}"):
         result = record(args) if args.command == "record" else train(args)
@@ -196,4 +201,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m sb3_fog.dodont")

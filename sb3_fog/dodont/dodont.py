@@ -105,7 +105,7 @@ def record_demonstrations(
 
 
 #: The FoG paper's DoDont+ labels are about 70% right (CLIP on the demonstration frames, appendix
-#: "Baseline Details"): the accuracy ``python -m sb3_fog.dodont train`` gives its relabelling judge.
+#: "Baseline Details"): the accuracy ``sb3-fog dodont train`` gives its relabelling judge.
 PAPER_LABEL_ACCURACY = 0.7
 
 
@@ -166,7 +166,7 @@ def relabel_pairs(
 ) -> Relabelled:
     """DoDont+'s relabelling with the judge's verdicts given: ``do_ok[i]`` / ``dont_bad[i]`` say that
     pair ``i`` of the "do" / "don't" videos reaches a desirable state (e.g. the scores stored by
-    ``python -m sb3_fog.dodont record``, where a state score stands in for CLIP).
+    ``sb3-fog dodont record``, where a state score stands in for CLIP).
 
     A true state score is a far better judge than the paper's CLIP (its DoDont+ labels are about 70%
     right, :data:`PAPER_LABEL_ACCURACY`): ``label_accuracy`` < 1 keeps each verdict with that

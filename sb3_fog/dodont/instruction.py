@@ -179,7 +179,7 @@ def load_instruction_network(path: str | Path, device: str = "cpu") -> tuple[Ins
     """Load what :func:`save_instruction_network` wrote: the frozen network and its info."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"no instruction network file at {path} (python -m sb3_fog.dodont train writes one)")
+        raise FileNotFoundError(f"no instruction network file at {path} (sb3-fog dodont train writes one)")
     saved = th.load(path, map_location=device, weights_only=True)
     info = saved["info"]
     network = InstructionNetwork(tuple(info["frame_shape"]), hidden=int(info["hidden"]))  # type: ignore[arg-type]

@@ -1,20 +1,29 @@
-"""``sb3-fog``: train, evaluate, sweep and report FoG / METRA / LSD / FR-SAC experiments from YAML configs.
+"""``sb3-fog``: the one command of sb3_fog. Train, evaluate, sweep and report FoG / METRA / LSD / FR-SAC
+experiments from YAML configs; run the demo, write LLM scores, DoDont's demonstrations and the human-judge kit.
 
 Usage::
 
     sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set algo_kwargs.learning_rate=3e-4] [--out DIR] [--resume]
-    sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [python -m sb3_fog.saved_models options]
+    sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [options: sb3-fog eval --help]
     sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
     sb3-fog report runs/halfcheetah_noflip [--out report.md]
     sb3-fog export runs/halfcheetah_noflip benchmarks/results/halfcheetah_noflip [--overwrite]
     sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
     sb3-fog gallery runs/halfcheetah_noflip-cpu-seed0/model.zip [--out DIR] [--skills K] [--frames N] [--fps F] [--width W] [--seed S]
+    sb3-fog demo [--pretrained] [--timesteps N] [--seed S] [--out FILE]
+    sb3-fog llm-score generate|check|prompt ...
+    sb3-fog dodont record|train ...
+    sb3-fog judge export|serve|tally ...
+    sb3-fog COMMAND --help
 
-(``python -m sb3_fog`` is the same.) ``export`` copies each finished run's ``config.yaml``,
+(``python -m sb3_fog`` is the same.) ``demo``, ``llm-score``, ``dodont``, ``judge`` and ``eval`` hand
+their arguments to the command lines of :mod:`sb3_fog.demo`, :mod:`sb3_fog.llm`, :mod:`sb3_fog.dodont`,
+:mod:`sb3_fog.judge` and :mod:`sb3_fog.saved_models`, which ``python -m`` of each module also runs
+(``sb3-fog-llm-score`` is ``sb3-fog llm-score``). ``export`` copies each finished run's ``config.yaml``,
 ``metrics.json`` and ``eval/evaluations.jsonl`` (not its model or checkpoints) to another folder,
-where ``report`` gives the same table and curves. ``eval`` is :mod:`sb3_fog.saved_models`'s command line; given a
-model inside a run folder, it reads ``--env`` (and the episode length, score, region and algorithm where that
+where ``report`` gives the same table and curves. ``eval``, given a model inside a run folder,
+reads ``--env`` (and the episode length, score, region and algorithm where that
 command knows them) from the run's ``config.yaml`` unless they are given, importing the env's module
 and registering its layout (:func:`~sb3_fog.experiments.env_section.prepare_env`). ``gallery`` writes one
 self-contained HTML page of a run's skills (:mod:`sb3_fog.gallery`).
@@ -23,6 +32,7 @@ self-contained HTML page of a run's skills (:mod:`sb3_fog.gallery`).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -35,7 +45,6 @@ from sb3_fog.experiments.env_section import prepare_env, registered_id
 from sb3_fog.experiments.export import ExportError, export_results
 from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
-from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.report import ReportError, write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
@@ -48,6 +57,15 @@ from sb3_fog.saved_models import main as evaluate_main
 
 EXIT_USAGE = 2
 EXIT_FAILED_RUNS = 1
+
+#: Commands that are another module's command line: name -> (the module, whose ``main(argv, prog)``
+#: parses the rest of the arguments; the command's help in ``sb3-fog --help``).
+ROUTED: dict[str, tuple[str, str]] = {
+    "demo": ("sb3_fog.demo", "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)"),
+    "llm-score": ("sb3_fog.llm.__main__", "an LLM-written state score: generate it, check a saved one, print the prompt"),
+    "dodont": ("sb3_fog.dodont.__main__", "DoDont: record do / don't demonstrations, train the instruction network"),
+    "judge": ("sb3_fog.judge.__main__", "the human-judge kit: export, serve and tally a questionnaire"),
+}
 
 
 def _add_config_options(parser: argparse.ArgumentParser) -> None:
@@ -73,9 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     train.add_argument("--no-progress-bar", action="store_true", help="no progress bar (same as --set progress_bar=false)")
 
-    commands.add_parser(
-        "eval", help="evaluate a saved model (python -m sb3_fog.saved_models; see sb3-fog eval --help)", add_help=False
-    )
+    commands.add_parser("eval", help="evaluate a saved model: metrics.json, skills.png, a video (sb3-fog eval --help)",
+                        add_help=False)
 
     sweep = commands.add_parser("sweep", help="run a grid of settings x methods x seeds")
     sweep.add_argument("sweep", help="a sweep YAML file")
@@ -122,14 +139,23 @@ def build_parser() -> argparse.ArgumentParser:
     add_gallery_arguments(
         commands.add_parser("gallery", help="one HTML page of a model's skills: animations, trajectories, scores, curves")
     )
+    for name, (_, help_text) in ROUTED.items():  # parsed by their modules (main): see sb3-fog NAME --help
+        commands.add_parser(name, help=help_text, add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``sb3-fog``; returns the exit status (2: bad input, 1: some sweep runs failed)."""
+    """Entry point of ``sb3-fog``; returns the exit status (2: bad input, 1: some sweep runs failed).
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "eval":
         return _eval(argv[1:])
+    if argv and argv[0] in ROUTED:
+        module = importlib.import_module(ROUTED[argv[0]][0])
+        status = module.main(argv[1:], prog=f"sb3-fog {argv[0]}")
+        return int(status or 0)
     parser = build_parser()
     args = parser.parse_args(argv)
     commands = {
@@ -193,8 +219,8 @@ def _eval(argv: list[str]) -> int:
             extra["--max-episode-steps"] = str(config.env.kwargs["max_episode_steps"])
         if config.env.state_normalization == "preset":  # given statistics: the model carries them
             extra["--state-normalization"] = "preset"
-        # the algorithm class by its evaluate name: METRA+ is FoG, DoDont+ is DoDont, with other scores
-        extra["--algo"] = algorithm_name(config.method)
+        # the method's class (METRA+ loads as FoG, DoDont+ as DoDont); a file that records its class must hold it
+        extra["--algo"] = config.method
         # the evaluation skills and resets of the run's own final evaluation (its metrics.json)
         extra["--n-skills"] = str(config.eval.n_skills)
         extra["--seed"] = str(eval_seed(config))
@@ -202,7 +228,7 @@ def _eval(argv: list[str]) -> int:
         if added:
             print(f"from {run_config}: {' '.join(added)}")
         argv = [*argv, *added]
-    evaluate_main(argv)
+    evaluate_main(argv, prog="sb3-fog eval")
     return 0
 
 

@@ -12,7 +12,7 @@ more twisted?"). This package exports such a study and reads it back, blind:
    also keeps the answers and offers them as a download, for when it is opened without the server);
 3. :func:`tally`: the share of choices for each model, skipping (and counting) invalid lines.
 
-Command line: ``python -m sb3_fog.judge export|serve|tally ...``.
+Command line: ``sb3-fog judge export|serve|tally ...``.
 """
 
 from sb3_fog.judge.answers import AnswerError, AnswerLog, tally, validate_answer

@@ -1,4 +1,4 @@
-"""``python -m sb3_fog.judge export|serve|tally``: the human-judge kit's command line."""
+"""``sb3-fog judge export|serve|tally`` (also ``python -m sb3_fog.judge``): the human-judge kit's command line."""
 
 from __future__ import annotations
 
@@ -11,13 +11,13 @@ from sb3_fog.cli_errors import reported_errors
 from sb3_fog.judge import export_questionnaire, serve_questionnaire, tally
 from sb3_fog.judge.study import ANSWERS_FILE
 
-PROG = "python -m sb3_fog.judge"
+PROG = "sb3-fog judge"
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     import sb3_fog.judge
 
-    parser = argparse.ArgumentParser(prog=PROG, description=sb3_fog.judge.__doc__,
+    parser = argparse.ArgumentParser(prog=prog, description=sb3_fog.judge.__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     export = commands.add_parser("export", help="videos of two saved models + the questionnaire page")
@@ -46,7 +46,7 @@ def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
         parser.error(f"give --model NAME PATH twice, with two different names (got {names})")
     models = {name: load_model(path) for name, path in args.model}
     study = export_questionnaire(models, args.env, args.out, args.intention, args.pairs, seed=args.seed)
-    print(f"wrote {study.page} ({len(study.pairs)} pairs); serve it with: {PROG} serve {args.out}")
+    print(f"wrote {study.page} ({len(study.pairs)} pairs); serve it with: {parser.prog} serve {args.out}")
 
 
 def _serve(args: argparse.Namespace) -> None:
@@ -58,12 +58,16 @@ def _serve(args: argparse.Namespace) -> None:
         server.shutdown()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; bad input exits with status 2, an env that cannot render with 1 (one line on stderr)."""
-    parser = build_parser()
+def main(argv: list[str] | None = None, prog: str = PROG) -> int:
+    """Entry point; bad input exits with status 2, an env that cannot render with 1 (one line on stderr).
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    :param prog: the command's name in its usage and messages.
+    """
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     try:
-        with reported_errors(f"{PROG} {args.command}"):
+        with reported_errors(f"{prog} {args.command}"):
             if args.command == "export":
                 _export(args, parser)
             elif args.command == "serve":
@@ -71,9 +75,9 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 print(json.dumps(tally(args.folder, args.answers), indent=2))
     except (FileNotFoundError, FileExistsError, ValueError) as error:
-        parser.exit(2, f"{PROG} {args.command}: error: {error}\n")
+        parser.exit(2, f"{prog} {args.command}: error: {error}\n")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(prog="python -m sb3_fog.judge"))

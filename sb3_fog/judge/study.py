@@ -61,7 +61,7 @@ def load_key(folder: str | Path) -> dict[str, Any]:
     """
     path = Path(folder) / KEY_FILE
     if not path.is_file():
-        raise FileNotFoundError(f"{folder} holds no exported study (no {KEY_FILE}): run python -m sb3_fog.judge export first")
+        raise FileNotFoundError(f"{folder} holds no exported study (no {KEY_FILE}): run sb3-fog judge export first")
     return json.loads(path.read_text(encoding="utf-8"))
 
 

@@ -1,4 +1,4 @@
-"""Command line: ``python -m sb3_fog.llm generate|check|prompt ...`` (also ``sb3-fog-llm-score``)."""
+"""Command line: ``sb3-fog llm-score generate|check|prompt ...`` (also ``python -m sb3_fog.llm`` and ``sb3-fog-llm-score``)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,13 @@ from sb3_fog.llm.prompt import build_prompt, describe_env, random_rollout_states
 from sb3_fog.llm.score_files import ScoreRejected, generate_state_score, read_score_file, shown_outputs, validate_source
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sb3_fog.llm", description="LLM-written state scores for FoG.")
+def main(argv: list[str] | None = None, prog: str = "sb3-fog llm-score") -> int:
+    """Entry point; returns the exit status (1: the score was rejected, 2: the LLM request failed).
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    :param prog: the command's name in its usage and messages.
+    """
+    parser = argparse.ArgumentParser(prog=prog, description="LLM-written state scores for FoG.")
     commands = parser.add_subparsers(dest="command", required=True)
     for name, help_text in (("generate", "ask the LLM, check the function, save it"), ("prompt", "print the prompt only")):
         sub = commands.add_parser(name, help=help_text)
@@ -63,4 +68,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(prog="python -m sb3_fog.llm"))
