@@ -105,8 +105,8 @@ def test_successor_feature_target_by_hand_and_f_zero_pays_zero(guided):
 
 
 def test_careless_inputs_get_clear_errors():
-    with pytest.raises(ValueError, match="has no score"):
-        tiny_fog(point_env(), algorithm=GuidedCSF)
+    with pytest.raises(ValueError, match="no '?score"):  # refused at construction or at the first stored step
+        tiny_fog(point_env(), algorithm=GuidedCSF).learn(200)
     with pytest.raises(ValueError, match="discrete skills are not supported"):
         tiny_fog(point_env(discrete=True, score=point_north()), algorithm=CSF)
     with pytest.raises(TypeError, match="FoGWrapper"):
