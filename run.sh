@@ -5,6 +5,7 @@
 #   ./run.sh benchmarks     set up, then the benchmarks (writes benchmarks/results/)
 #   ./run.sh notebooks [args]  set up with the notebooks extra (JupyterLab), then jupyter lab notebooks/
 #   ./run.sh setup          only set up
+# Each job installs the project with every extra (all: CLIP, kitchen, LLM, reports; dev: the tests' tools).
 # Needs only python3 (3.10+). PYTHON and VENV override the interpreter and the venv folder.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -16,12 +17,15 @@ install_inputs_hash() {
     cat setup.cfg constraints.txt pyproject.toml | "$PYTHON" -c 'import hashlib, sys; print(hashlib.sha256(sys.stdin.buffer.read()).hexdigest())'
 }
 
-# setup [EXTRAS]: install the project with its extras (default: dev) unless the venv already has them.
+# Every feature (setup.cfg's extra "all": CLIP, kitchen, LLM, reports) and the test tools (dev).
+EXTRAS=all,dev
+
+# setup [EXTRAS]: install the project with its extras (default: $EXTRAS) unless the venv already has them.
 # The stamp holds the inputs' hash and, on its second line, the extras installed with it (a stamp of
 # one line: dev): a later job that needs no more extras (./run.sh test after ./run.sh notebooks)
 # installs nothing, and an install keeps the extras the venv had.
 setup() {
-    local stamp="$VENV/.sb3_fog-install-stamp" wanted extras="" needed=${1:-dev} had extra missing=0
+    local stamp="$VENV/.sb3_fog-install-stamp" wanted extras="" needed=${1:-$EXTRAS} had extra missing=0
     wanted=$(install_inputs_hash)
     had=$(sed -n 2p "$stamp" 2>/dev/null || true)
     [ -f "$stamp" ] && had=${had:-dev}
@@ -67,10 +71,10 @@ case "$job" in
     notebooks)
         # JupyterLab from the notebooks extra; the kernel is this venv's python (ipykernel, dev extra).
         # In a notebook, SB3_FOG_NOTEBOOK_TINY=1 picks the test suite's tiny budgets.
-        setup dev,notebooks && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/jupyter" lab notebooks/ "$@" ;;
+        setup "$EXTRAS,notebooks" && MUJOCO_GL=${MUJOCO_GL:-egl} "$VENV/bin/jupyter" lab notebooks/ "$@" ;;
     benchmarks)
         setup
         "$VENV/bin/python" benchmarks/learning_point.py
         "$VENV/bin/python" benchmarks/throughput.py ;;
-    *) sed -n '2,9p' "$0"; exit 2 ;;
+    *) sed -n '2,10p' "$0"; exit 2 ;;
 esac

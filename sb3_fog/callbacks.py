@@ -15,6 +15,7 @@ from stable_baselines3.common.logger import Figure
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.statistics import check_same_state_normalization, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.extras import MissingExtra, available
 from sb3_fog.metrics import Region
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.video import VIDEO_SUFFIXES, EnvSource, RenderingUnavailable, record_skill_video, render_spec_of
@@ -82,7 +83,8 @@ class SkillEvaluationCallback(BaseCallback):
     :param video_env: what renders the videos: an env id, :class:`EnvSpec` or factory (see
         :func:`sb3_fog.video.record_skill_video`); by default the eval env's base env with its
         time limit, made with ``render_mode="rgb_array"``.
-    :param video_suffix: ``".mp4"`` (needs imageio-ffmpeg) or ``".gif"``.
+    :param video_suffix: ``".mp4"`` (needs imageio-ffmpeg, the ``report`` extra; without it: ``".gif"``,
+        with a warning) or ``".gif"``.
     :param render_kwargs: ``gym.make`` arguments of the render env (default 160 x 120 frames).
     :param deterministic: evaluate the policy's mean actions (METRA's evaluation).
     :param seed: seed of the evaluation skills and of the episode resets.
@@ -113,6 +115,10 @@ class SkillEvaluationCallback(BaseCallback):
             raise ValueError(f"need video_freq >= 0 and video_skills >= 1, got {video_freq} and {video_skills}")
         if video_suffix not in VIDEO_SUFFIXES:
             raise ValueError(f"video_suffix must be one of {VIDEO_SUFFIXES}, got {video_suffix!r}")
+        if video_freq and video_suffix == ".mp4" and not available("imageio_ffmpeg"):
+            # told now, not by the first video hours into the run
+            warnings.warn(f"{MissingExtra('mp4 videos', 'imageio_ffmpeg')}; writing .gif videos instead", stacklevel=2)
+            video_suffix = ".gif"
         if not is_skill_env(eval_env):
             raise TypeError("eval_env must be wrapped in sb3_fog.SkillEnv or sb3_fog.FoGWrapper (it fixes the skills)")
         self.eval_env = eval_env

@@ -2,7 +2,8 @@
 
 They are the errors a user acts on: a score that misbehaves (:class:`~sb3_fog.scores.ScoreError`),
 a score file that fails its checks (``ScoreRejected``), CLIP weights that cannot be loaded, an env
-that cannot render, or a GL backend that cannot start. Every ``main`` of sb3_fog wraps its work in
+that cannot render, a GL backend that cannot start, or a feature whose extra is not installed
+(:class:`~sb3_fog.extras.MissingExtra`). Every ``main`` of sb3_fog wraps its work in
 :func:`reported_errors`.
 """
 
@@ -19,11 +20,14 @@ EXIT_FAILED = 1
 def runtime_errors() -> tuple[type[BaseException], ...]:
     """The error classes :func:`reported_errors` turns into one line (imported when one is raised)."""
     from sb3_fog.envs.rendering import RenderingBackendError
+    from sb3_fog.extras import MissingExtra
     from sb3_fog.scores.base import ScoreError
     from sb3_fog.scores.clip import CLIPWeightsError
     from sb3_fog.video import RenderingUnavailable
 
-    errors: tuple[type[BaseException], ...] = (ScoreError, CLIPWeightsError, RenderingUnavailable, RenderingBackendError)
+    errors: tuple[type[BaseException], ...] = (
+        ScoreError, CLIPWeightsError, RenderingUnavailable, RenderingBackendError, MissingExtra
+    )
     try:
         from sb3_fog.llm.score_files import ScoreRejected
     except ImportError:  # the LLM package's own dependencies are missing: it raised nothing then

@@ -47,6 +47,7 @@ from sb3_fog.envs import layout_of
 from sb3_fog.envs.rendering import make_env
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.extras import MissingExtra, available
 from sb3_fog.fr_sac import FRSAC
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.reevaluation import cpu_name
@@ -273,10 +274,8 @@ def _write_video(
     model: BaseAlgorithm, env: gym.Env, evaluation: SkillEvaluation, out: Path, n: int, video_format: str, seed: int
 ) -> Path | None:
     if video_format == "mp4":
-        try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            print("imageio-ffmpeg is not installed: writing skills.gif instead of skills.mp4", file=sys.stderr)
+        if not available("imageio_ffmpeg"):
+            print(f"{MissingExtra('mp4 videos', 'imageio_ffmpeg')}; writing skills.gif instead", file=sys.stderr)
             video_format = "gif"
     # The first n evaluation rollouts, with the same skills and reset seeds.
     skills = np.stack([trajectory.skill for trajectory in evaluation.trajectories[:n]])

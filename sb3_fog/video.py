@@ -35,6 +35,7 @@ from gymnasium.wrappers import TimeLimit
 from sb3_fog.envs.rendering import backend_failure, configure_gl_backend, load_triton_before_gl, make_env
 from sb3_fog.envs.statistics import StateStatistics
 from sb3_fog.evaluation import Predictor
+from sb3_fog.extras import require
 from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 from sb3_fog.wrappers import SkillEnv
@@ -203,18 +204,13 @@ def open_video_writer(path: Path, fps: float, crf: int = DEFAULT_CRF, preset: st
     :param fps: frames per second.
     :param crf: H.264's constant rate factor of an ``.mp4`` (see :data:`DEFAULT_CRF`); a GIF ignores it.
     :param preset: x264's preset of an ``.mp4`` (one of :data:`X264_PRESETS`); a GIF ignores it.
-    :raises ImportError: an ``.mp4`` without the ``imageio-ffmpeg`` package.
+    :raises sb3_fog.extras.MissingExtra: an ``.mp4`` without the ``imageio-ffmpeg`` package.
     :raises ValueError: a ``crf`` or ``preset`` x264 does not know.
     """
     import imageio.v2 as imageio
 
     if path.suffix == ".mp4":
-        try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError as error:
-            raise ImportError(
-                "writing .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); or write a .gif"
-            ) from error
+        require("imageio_ffmpeg", "mp4 videos", alternative="or write a .gif")
         if not 0 <= crf <= 51 or preset not in X264_PRESETS:
             raise ValueError(f"need crf in 0..51 and preset in {X264_PRESETS}; got {crf}, {preset!r}")
         # yuv420p (the only format every browser decodes) and the index (moov) before the frames, so

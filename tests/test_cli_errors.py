@@ -15,8 +15,10 @@ from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
 import sb3_fog.envs.rendering
 from sb3_fog import FoGWrapper
+from sb3_fog.cli_errors import reported_errors
 from sb3_fog.envs.rendering import RenderingBackendError
 from sb3_fog.experiments.cli import main as sb3_fog_main
+from sb3_fog.extras import MissingExtra
 from sb3_fog.judge.__main__ import main as judge_main
 from sb3_fog.video import record_skill_video
 
@@ -130,3 +132,10 @@ def test_validate_with_a_bogus_backend_is_one_line(tmp_path):
     lines = [line for line in result.stderr.splitlines() if line.strip() and "WARNING" not in line]
     assert result.returncode != 0 and "Traceback" not in result.stderr, result.stderr
     assert lines[-1].startswith("sb3-fog validate: error: RenderingBackendError: MUJOCO_GL='bogus'"), result.stderr
+
+
+def test_a_feature_without_its_extra_is_one_line(capsys):
+    with pytest.raises(SystemExit) as exit_info, reported_errors("sb3-fog report"):
+        raise MissingExtra("Bootstrap intervals of reports", "scipy")
+    assert exit_info.value.code == 1
+    one_error_line(capsys, "sb3-fog report", 'MissingExtra: Bootstrap intervals of reports need scipy: pip install "sb3-fog[report]"')

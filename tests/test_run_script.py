@@ -92,20 +92,27 @@ def pip_installs(project: Path) -> list[str]:
 
 def test_notebooks_installs_the_extra_then_opens_jupyterlab(notebook_project):
     run_job(notebook_project, "notebooks", "--no-browser")
-    assert pip_installs(notebook_project) == [".[dev,notebooks]"]
+    assert pip_installs(notebook_project) == [".[all,dev,notebooks]"]
     assert (notebook_project / "jupyter.log").read_text().split() == ["lab", "notebooks/", "--no-browser"]
     # the venv has every extra the other jobs need: no second install
     assert "up to date" in run_job(notebook_project, "setup") and len(pip_installs(notebook_project)) == 1
     assert "up to date" in run_job(notebook_project, "notebooks") and len(pip_installs(notebook_project)) == 1
 
 
-def test_notebooks_after_a_dev_install_adds_the_extra(notebook_project):
+def test_notebooks_after_a_setup_adds_the_extra(notebook_project):
+    run_job(notebook_project, "setup")
+    assert "up to date" in run_job(notebook_project, "setup")
+    run_job(notebook_project, "notebooks")
+    assert pip_installs(notebook_project) == [".[all,dev]", ".[all,dev,notebooks]"]
+
+
+def test_a_stamp_without_the_extras_line_is_dev_and_setup_adds_every_feature(notebook_project):
     run_job(notebook_project, "setup")
     stamp = notebook_project / "venv" / ".sb3_fog-install-stamp"
     stamp.write_text(stamp.read_text().splitlines()[0] + "\n")  # a stamp of before the extras line: dev
+    run_job(notebook_project, "setup")
+    assert pip_installs(notebook_project) == [".[all,dev]", ".[dev,all]"]
     assert "up to date" in run_job(notebook_project, "setup")
-    run_job(notebook_project, "notebooks")
-    assert pip_installs(notebook_project) == [".[dev]", ".[dev,notebooks]"]
 
 
 def test_the_notebooks_extra_brings_jupyter():

@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from scipy import stats
 
 from sb3_fog.experiments.config import ConfigError
 from sb3_fog.experiments.runner import EVALUATIONS_FILE
+from sb3_fog.extras import require
 
 
 class ReportError(ValueError):
@@ -416,6 +416,7 @@ def bootstrap_interval(
 
     ``None`` for fewer than two values. Identical values give a zero-width interval (there is nothing
     to resample). With 3-5 seeds the interval is rough: it can only be as wide as the seeds' spread.
+    Two or more values need scipy (the ``report`` extra).
 
     Example::
 
@@ -428,6 +429,7 @@ def bootstrap_interval(
         return None
     if np.all(data == data[0]):
         return float(data[0]), float(data[0])
+    stats = require("scipy.stats", "Bootstrap intervals of reports")
     result = stats.bootstrap(
         (data,), np.mean, confidence_level=confidence, n_resamples=n_resamples, method="percentile", rng=np.random.default_rng(seed)
     )

@@ -4,7 +4,8 @@ A run folder ``OUT`` holds::
 
     config.yaml           the resolved config (a resumed run must match it, budget aside; ``computed``
                           state statistics recorded as numbers, which a resumed run takes over)
-    tb/                   TensorBoard logs (SB3's, plus eval/* from the evaluation callback)
+    tb/                   TensorBoard logs (SB3's, plus eval/* from the evaluation callback), where
+                          tensorboard is installed (the ``report`` extra)
     checkpoints/          model + replay buffer at epoch boundaries, their manifests, latest.json
     sessions.jsonl        appended by every session: host, CPU, code commit, the steps it started from,
                           its checkpoints and its end (which host and code trained which steps)
@@ -69,6 +70,7 @@ from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
 from sb3_fog.experiments.sessions import SESSIONS_FILE, SessionLog, trained_steps
 from sb3_fog.experiments.validation import SEED_LIMIT, budget_timesteps, validate_config
+from sb3_fog.extras import MissingExtra, available
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.saved_models import load_model as load_saved_model
 
@@ -320,7 +322,10 @@ def _model_for_session(
     A resumed session gets fresh env and torch seeds (the run's seed + the checkpoint's steps): it
     must not replay the first session's draws.
     """
-    tensorboard_log = out / "tb"
+    tensorboard_log: Path | None = out / "tb"
+    if not available("tensorboard"):  # the logs are optional: the run's own files do not need them
+        warnings.warn(f"{MissingExtra('TensorBoard logs', 'tensorboard')}; training without {tensorboard_log}", stacklevel=3)
+        tensorboard_log = None
     if not candidates:
         return build_model(config, env, tensorboard_log), None
 

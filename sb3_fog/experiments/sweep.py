@@ -61,6 +61,7 @@ from sb3_fog.experiments.config import (
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import RunLockedError, is_locked
 from sb3_fog.experiments.validation import check_folder_name
+from sb3_fog.extras import require
 
 EXECUTORS = ("local", "ray")
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
@@ -334,10 +335,7 @@ def _run_local(jobs: list[Job], workers: int | None, ray_address: str | None) ->
 
 
 def _run_ray(jobs: list[Job], workers: int | None, ray_address: str | None) -> Iterable[tuple[str, RunOutcome]]:
-    try:
-        import ray
-    except ImportError as error:
-        raise ImportError('the ray executor needs Ray: pip install "ray[default]" (or pip install "sb3_fog[ray]")') from error
+    ray = require("ray", "Ray sweeps (--executor ray)")
     if not jobs:
         return
     started_here = not ray.is_initialized()

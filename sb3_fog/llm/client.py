@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+from sb3_fog.extras import MissingExtra
+
 DEFAULT_MODELS = {"anthropic": "claude-sonnet-4-5", "openai": "gpt-4.1"}
 KEY_VARIABLES = {"anthropic": "ANTHROPIC_API_KEY", "openai": "OPENAI_API_KEY"}
 
@@ -56,6 +58,6 @@ def complete(
         )
         return completion.choices[0].message.content or ""
     except ImportError as error:
-        raise LLMError(f"the {provider} SDK is not installed: pip install 'sb3_fog[llm]'") from error
+        raise LLMError(str(MissingExtra(f"Requests to {provider}", provider))) from error
     except Exception as error:
         raise LLMError(f"{provider} request to model {model!r} failed: {type(error).__name__}: {error}") from error

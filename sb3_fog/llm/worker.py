@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_fog.extras import MissingExtra, available
 from sb3_fog.llm import confine, runner
 from sb3_fog.llm.allowlist import BUILTINS, MODULES, VALUE_ATTRIBUTES, exception_names
 
@@ -79,6 +80,13 @@ class Sandbox:
     def complete(self) -> bool:
         """Whether it has every required layer: the only confinement LLM-written code runs in by default."""
         return not self.missing_required
+
+
+def _seccomp_hint(sandbox: Sandbox) -> str:
+    """Where the seccomp layer is missing for want of its binding: the extra that installs it."""
+    if sandbox.has(confine.SECCOMP) or available("pyseccomp"):
+        return ""  # applied, or the binding is there and the kernel or libseccomp lacks it
+    return f". {MissingExtra('Seccomp filters', 'pyseccomp')}"
 
 
 def first_out_of_range(values: np.ndarray) -> tuple[int, str] | None:
@@ -250,7 +258,7 @@ class ScoreWorker:
                 raise SandboxUnavailable(
                     f"cannot be confined here: its worker lacks {', '.join(self.sandbox.missing_required)}. LLM-written "
                     "code runs only with every layer (docs/scores.md); pass allow_unconfined=True (--unconfined) "
-                    "to run it with the static check and the layers this system has"
+                    "to run it with the static check and the layers this system has" + _seccomp_hint(self.sandbox)
                 )
             self._warn_missing(self.sandbox)
         started = time.monotonic()

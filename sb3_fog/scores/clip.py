@@ -10,6 +10,7 @@ import numpy as np
 import torch as th
 from torch.nn import functional as F
 
+from sb3_fog.extras import require
 from sb3_fog.scores.clip_weights import unknown_tag_problem, weights_help, weights_source
 from sb3_fog.scores.image_text import ImageTextScore, Intention
 
@@ -37,7 +38,7 @@ def load_clip(
     :param precision: ``"fp32"``, ``"bf16"`` or ``"fp16"``.
     :param cache_dir: where open_clip keeps downloaded weights.
     """
-    import open_clip
+    open_clip = require("open_clip", "CLIP scores")
 
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
@@ -117,7 +118,7 @@ class CLIPScore(ImageTextScore):
         # feed the images in the dtype of the image tower's largest weight.
         tower = getattr(model, "visual", model)
         self.dtype = max(tower.parameters(), key=lambda parameter: parameter.numel()).dtype
-        import open_clip
+        open_clip = require("open_clip", "CLIP scores")
 
         config = open_clip.get_model_preprocess_cfg(model)
         size = config.get("size", 224)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from sb3_fog.extras import require
+
 LOCAL_DIR = "local-dir:"
 HF_HUB = "hf-hub:"
 _EXAMPLE_TAG = "openai"
@@ -31,7 +33,7 @@ def known_tags(model_name: str) -> list[str] | None:
     """open_clip's pretrained tags of ``model_name``; ``None`` where it keeps no list (hf-hub models)."""
     if model_name.startswith(HF_HUB):
         return None
-    import open_clip
+    open_clip = require("open_clip", "CLIP scores")
 
     return list(open_clip.list_pretrained_tags_by_model(model_name))
 
@@ -42,7 +44,7 @@ def unknown_tag_problem(model_name: str, pretrained: str) -> str | None:
     if tags is None or pretrained in tags:
         return None
     if not tags:
-        import open_clip
+        open_clip = require("open_clip", "CLIP scores")
 
         if model_name not in open_clip.list_models():
             return f"model_name={model_name!r} is not an open_clip model (open_clip.list_models() lists them)"

@@ -41,6 +41,7 @@ from sb3_fog.envs.kitchen.joint_type_fix import patch_joint_type_comparison
 from sb3_fog.envs.kitchen.rendering import KITCHEN_VIEW, KitchenRenderer, KitchenView
 from sb3_fog.envs.kitchen.tasks import KITCHEN_TASKS, achieved_tasks
 from sb3_fog.envs.mujoco_env import WrappedMujocoEnv
+from sb3_fog.extras import require
 
 if TYPE_CHECKING:
     from gymnasium_robotics.envs.franka_kitchen.franka_env import FrankaRobot
@@ -108,9 +109,9 @@ class KitchenStateEnv(WrappedMujocoEnv):
     def _build_base(self) -> KitchenEnv:
         patch_joint_type_comparison()
         # gymnasium-robotics imports mujoco: only now, after WrappedMujocoEnv chose the GL backend.
-        from gymnasium_robotics.envs.franka_kitchen.kitchen_env import KitchenEnv
+        kitchen_env = require("gymnasium_robotics.envs.franka_kitchen.kitchen_env", "The kitchen envs")
 
-        return KitchenEnv(
+        return kitchen_env.KitchenEnv(
             tasks_to_complete=list(KITCHEN_TASKS),
             terminate_on_tasks_completed=False,
             remove_task_when_completed=False,

@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sb3_fog.extras import require
+
 if TYPE_CHECKING:
     import mujoco
 
@@ -114,7 +116,7 @@ def patch_joint_type_comparison() -> tuple[str, ...]:
     global _patched
     if _patched is not None:
         return _patched
-    from gymnasium_robotics.utils import mujoco_utils  # imports mujoco
+    mujoco_utils = require("gymnasium_robotics.utils.mujoco_utils", "The kitchen envs")  # imports mujoco
 
     originals = {name: getattr(mujoco_utils, name) for name in _PATCHABLE if hasattr(mujoco_utils, name)}
     broken = {name: function for name, function in originals.items() if _fails_on_hinge(function, name)}

@@ -6,6 +6,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from sb3_fog.extras import require
+
 #: The seven Franka Kitchen tasks, with gymnasium-robotics' names.
 KITCHEN_TASKS: tuple[str, ...] = (
     "microwave",
@@ -38,15 +40,16 @@ def achieved_tasks(qpos: np.ndarray, tasks: Iterable[str] = KITCHEN_TASKS, thres
     :return: the achieved tasks.
     """
     # gymnasium-robotics imports mujoco, which must wait for the GL backend (sb3_fog.envs.rendering).
-    from gymnasium_robotics.envs.franka_kitchen.kitchen_env import BONUS_THRESH, OBS_ELEMENT_GOALS, OBS_ELEMENT_INDICES
+    kitchen_env = require("gymnasium_robotics.envs.franka_kitchen.kitchen_env", "The kitchen envs")
+    goals, indices = kitchen_env.OBS_ELEMENT_GOALS, kitchen_env.OBS_ELEMENT_INDICES
 
-    threshold = BONUS_THRESH if threshold is None else float(threshold)
+    threshold = kitchen_env.BONUS_THRESH if threshold is None else float(threshold)
     qpos = np.asarray(qpos, dtype=np.float64)
     achieved = []
     for task in tasks:
-        if task not in OBS_ELEMENT_GOALS:
+        if task not in goals:
             raise ValueError(f"unknown kitchen task {task!r}; the tasks are {list(KITCHEN_TASKS)}")
-        if np.linalg.norm(qpos[OBS_ELEMENT_INDICES[task]] - OBS_ELEMENT_GOALS[task]) < threshold:
+        if np.linalg.norm(qpos[indices[task]] - goals[task]) < threshold:
             achieved.append(task)
     return achieved
 
