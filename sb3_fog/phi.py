@@ -85,10 +85,13 @@ class MetraPhi(nn.Module):
     Flat states go through an MLP; frames (``state_shape = (C, H, W)``, ``uint8``) first go through
     METRA's CNN (:class:`sb3_fog.networks.MetraCNN`), then the MLP.
 
-    One module serves both training paths: :class:`sb3_fog.wrappers.SkillReward` trains it online
-    from the transitions it sees, and :class:`sb3_fog.FoG` trains it from replayed minibatches and
-    relabels rewards with it. It is an ``nn.Module`` so that SB3's ``save``/``load`` stores it; its
-    two Adam optimisers are attributes (``optimizer``, ``lambda_optimizer``) like a SB3 policy's.
+    One module serves both training paths: :class:`sb3_fog.FoG` trains it from replayed minibatches
+    and relabels rewards with it; on the stock path an :class:`sb3_fog.online_phi.OnlinePhiTrainer`
+    trains it from the transitions of the env (or, with :class:`sb3_fog.PhiTrainingCallback`, of
+    every env) and :class:`sb3_fog.wrappers.IntrinsicReward` reads it. It is an ``nn.Module``, so
+    that a METRA model saves it as its own parameters; a stock model, whose ``save`` knows nothing
+    of it, pickles its ``phi`` attribute, which :meth:`__reduce__` makes portable. Its two Adam
+    optimisers are attributes (``optimizer``, ``lambda_optimizer``) like a SB3 policy's.
 
     Example::
 

@@ -102,7 +102,7 @@ class METRA(SAC):
     ``buffer_size=300_000`` there, as METRA does.
 
     Defaults are METRA's: Adam 1e-4 everywhere, batch 256, gamma 0.99, tau 5e-3, 2 x 1024 networks
-    (tanh actor, ReLU critics and phi), alpha starting at 0.01 with target entropy ``-dim(A)/2``,
+    (tanh actor, ReLU critics and phi), SAC's entropy coefficient starting at 0.01 with target entropy ``-dim(A)/2``,
     epochs of 8 trajectories then 50 gradient steps, training from 10,000 transitions, lambda
     starting at 30 with slack 1e-3, the last step of each trajectory stored as terminal, and the
     warm-up transitions (before ``learning_starts``) collected with the initial policy, not with
@@ -120,7 +120,7 @@ class METRA(SAC):
         or a ``SACPolicy`` class.
     :param env: a :class:`sb3_fog.SkillEnv`-wrapped env (or a VecEnv of them; a :class:`sb3_fog.FoGWrapper`
         works too, its reward switched off: the rewards are relabelled here).
-    :param learning_rate: Adam learning rate of policy, Q, alpha, phi and lambda (METRA: 1e-4).
+    :param learning_rate: Adam learning rate of policy, Q, entropy coefficient, phi and lambda (METRA: 1e-4).
     :param buffer_size: replay buffer size (METRA: 1e6 for states).
     :param learning_starts: transitions collected before the first gradient step (METRA: 10,000).
     :param batch_size: minibatch size (METRA: 256).
@@ -505,7 +505,7 @@ class METRA(SAC):
             actor_loss.backward()
             self.actor.optimizer.step()
 
-            # 6. entropy coefficient step (on log alpha, towards the target entropy)
+            # 6. entropy coefficient step (on its log, towards the target entropy)
             if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
                 ent_coef_loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
                 self.ent_coef_optimizer.zero_grad()
