@@ -68,11 +68,11 @@ from sb3_fog.envs.statistics import state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.experiments.builders import build_eval_env, build_score, eval_region, eval_seed
 from sb3_fog.experiments.config import ExperimentConfig
-from sb3_fog.experiments.registry import METHODS, SKILL_METHODS
 from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, load_run_config
 from sb3_fog.metrics import is_flipped
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories, skill_colors
 from sb3_fog.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
+from sb3_fog.registry import METHODS
 from sb3_fog.saved_models import load_model
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 from sb3_fog.video import X264_PRESETS, RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
@@ -225,7 +225,7 @@ def load_run_model(path: Path, config: ExperimentConfig) -> BaseAlgorithm:
         model = load_model(path)
     except (ValueError, KeyError, OSError, RuntimeError) as error:
         raise GalleryError(f"could not load {path}: {error}") from error
-    expected = METHODS[config.method]
+    expected = METHODS[config.method].algorithm
     if not isinstance(model, expected):
         raise GalleryError(f"{path} holds a {type(model).__name__} model, but its config says method {config.method!r}")
     return model
@@ -327,7 +327,7 @@ def render_env_factory(env: gym.Env, config: ExperimentConfig, settings: Animati
     def make() -> gym.Env:
         base = make_render_env(spec, render_kwargs)
         wrapped: gym.Env = SkillEnv(base, skills=skills, state_normalization=statistics)
-        if config.method not in SKILL_METHODS:
+        if not METHODS[config.method].learns_skills:
             wrapped = SkillFreeObservation(wrapped, base.observation_space)
         return wrapped
 

@@ -23,8 +23,9 @@ deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to 
   cannot start (``RenderingBackendError``, one line on stderr, exit status 1) leaves the metrics.
 
 FoG and METRA models carry their skill space; ``--skill-dim`` / ``--discrete`` are needed only for
-SAC models trained on a :class:`sb3_fog.FoGWrapper`. ``--algo`` is read from the file when left out
-(a file with phi is FoG / METRA, which evaluate alike; otherwise SAC).
+SAC models trained on a :class:`sb3_fog.FoGWrapper`. ``--algo`` is read from the file when left out:
+the class it records, or for files that record none its saved keys (a file with phi is FoG / METRA,
+which evaluate alike; otherwise SAC).
 """
 
 from __future__ import annotations
@@ -51,33 +52,84 @@ from sb3_fog.extras import MissingExtra, available
 from sb3_fog.fr_sac import FRSAC
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.reevaluation import cpu_name
-from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS, named_region
+from sb3_fog.registry import (
+    METHODS,
+    READY_SCORES,
+    REGIONS,
+    MethodSpec,
+    method_names,
+    method_of_class,
+    method_spec,
+    named_region,
+)
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
 from sb3_fog.wrappers.access import skill_space_of
 
+#: The key of a saved file's ``data`` that records its class name (``model.algorithm_name``).
+SAVED_CLASS_KEY = "algorithm_name"
 
-def detect_algorithm(path: Path) -> str:
-    """The algorithm of a saved file: the class name it records (files of this version), else
-    ``"lsd"`` (a spectrally normalised phi), ``"dodont"`` (an instruction coefficient), ``"fog"`` (any
-    other phi: FoG, METRA and METRA+ evaluate alike), else ``"sac"`` (FR-SAC files load as SAC too;
-    pass ``--algo fr_sac`` for its skill-free observation)."""
+
+def recorded_class(path: Path) -> str | None:
+    """The class name a saved file records (:data:`SAVED_CLASS_KEY`), or ``None`` for files that
+    record none (saved before sb3_fog recorded it, or by stock SB3).
+
+    :raises ValueError: the file is no SB3 zip, or records something other than a name.
+    """
+    data = _saved_data(path)
+    name = data.get(SAVED_CLASS_KEY)
+    if name is not None and not isinstance(name, str):
+        raise ValueError(f"{path} records a class name that is no name: {name!r}")
+    return name
+
+
+def _saved_data(path: Path) -> dict[str, Any]:
+    """The ``data`` json of an SB3 zip (``{}`` without one)."""
     try:
         with zipfile.ZipFile(path) as archive:
-            names = set(archive.namelist())
-            if "phi.pth" not in names:
-                return "sac"
-            phi_state = th.load(io.BytesIO(archive.read("phi.pth")), map_location="cpu", weights_only=True)
-            data = json.loads(archive.read("data")) if "data" in names else {}
+            data = json.loads(archive.read("data")) if "data" in archive.namelist() else {}
     except zipfile.BadZipFile as error:
         raise ValueError(f"{path} is not a saved SB3 model (not a zip file)") from error
-    saved = {cls.__name__: name for name, cls in ALGORITHMS.items()}.get(data.get("algorithm_name"))
-    if saved is not None:
-        return saved
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is not a saved SB3 model (its data is not a mapping)")
+    return data
+
+
+def _sniffed_method(path: Path) -> str:
+    """The method of a file that records no class, guessed from what it saves: ``"lsd"`` (a
+    spectrally normalised phi), ``"dodont"`` (an instruction coefficient), ``"fog"`` (any other phi:
+    FoG, METRA and METRA+ evaluate alike), else ``"sac"`` (FR-SAC files load as SAC too; pass
+    ``--algo fr_sac`` for its skill-free observation)."""
+    with zipfile.ZipFile(path) as archive:
+        if "phi.pth" not in archive.namelist():
+            return "sac"
+        phi_state = th.load(io.BytesIO(archive.read("phi.pth")), map_location="cpu", weights_only=True)
     if any("parametrizations" in key for key in phi_state):
         return "lsd"
-    return "dodont" if "instruction_coefficient" in data else "fog"
+    return "dodont" if "instruction_coefficient" in _saved_data(path) else "fog"
+
+
+def saved_method(path: Path) -> MethodSpec:
+    """The method a saved file loads as: the first :data:`~sb3_fog.registry.METHODS` record of the
+    class it records, or, for a file that records none, the one its keys suggest.
+
+    :raises ValueError: the file records a class that no record has (a file forged to name another
+        known class fails when that class loads it: :func:`load_model`).
+    """
+    name = recorded_class(path)
+    if name is None:
+        return METHODS[_sniffed_method(path)]
+    spec = method_of_class(name)
+    if spec is None:
+        known = sorted({spec.saved_class for spec in METHODS.values()})
+        raise ValueError(f"{path} records the class {name!r}, which sb3_fog does not load (known: {', '.join(known)})")
+    return spec
+
+
+def detect_algorithm(path: Path) -> str:
+    """The :data:`~sb3_fog.registry.METHODS` name a saved file loads as (:func:`saved_method`)."""
+    return saved_method(path).name
 
 
 def _model_path(path: str | Path) -> Path:
@@ -90,16 +142,29 @@ def _model_path(path: str | Path) -> Path:
 
 
 def load_model(path: str | Path, algo: str | None = None) -> BaseAlgorithm:
-    """Load a saved FoG / METRA / SAC model on the CPU (``algo=None``: detected from the file)."""
+    """Load a saved model on the CPU, with the class the file records.
+
+    :param path: the ``.zip`` (the suffix may be left out).
+    :param algo: a :data:`~sb3_fog.registry.METHODS` name, e.g. a run's config method; ``None``: read
+        from the file. A file that records its class must hold ``algo``'s; for an older file that
+        records none, ``algo`` decides (else its saved keys do: :func:`saved_method`).
+    :raises ValueError: an unknown ``algo``, a file of another class, or a file that does not load.
+    """
     path = _model_path(path)
-    algo = algo or detect_algorithm(path)
-    if algo not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {algo!r}; choose one of {sorted(ALGORITHMS)}")
+    wanted = None if algo is None else method_spec(algo)
+    recorded = recorded_class(path)
+    spec = saved_method(path) if recorded is not None or wanted is None else wanted
+    if wanted is not None and wanted.algorithm is not spec.algorithm:
+        raise ValueError(f"{path} holds a {spec.saved_class} model, not {wanted.name}'s {wanted.saved_class}")
+    if recorded is not None:
+        chosen = "the class the file records"
+    else:
+        chosen = "as asked" if wanted is not None else "guessed from its saved keys: is --algo needed?"
     try:
-        return ALGORITHMS[algo].load(path, device="cpu")
+        return spec.algorithm.load(path, device="cpu")
     except (KeyError, ValueError, AttributeError) as error:
         # SB3's own errors for a file of another algorithm name internal keys only.
-        raise ValueError(f"could not load {path} as {algo}: is --algo right? ({type(error).__name__}: {error})") from error
+        raise ValueError(f"could not load {path} as {spec.saved_class} ({chosen}): {type(error).__name__}: {error}") from error
 
 
 def model_state_statistics(
@@ -162,7 +227,8 @@ def evaluate_saved_model(
     :param model_path: the ``.zip`` of ``model.save`` (the suffix may be left out).
     :param env_id: the registered env id the model was trained on.
     :param out_dir: the output folder (created if missing).
-    :param algo: ``"fog"``, ``"metra"`` or ``"sac"``; ``None`` detects it from the file.
+    :param algo: a :data:`~sb3_fog.registry.METHODS` name (``"fog"``, ``"metra"``, ``"sac"``, ...);
+        ``None`` reads it from the file (:func:`load_model`).
     :param skill_dim: the skill dimension of a SAC model (FoG / METRA models store theirs).
     :param discrete: one-hot skills (SAC models).
     :param region: ``"north"``, ``"south"``, ``"east"`` or ``"west"``: gives region share and safe
@@ -296,7 +362,7 @@ def build_parser(prog: str = "sb3-fog eval") -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("model", help="the saved model (.zip)")
     parser.add_argument("--env", required=True, help="registered env id, e.g. sb3_fog/HalfCheetah-v0")
-    parser.add_argument("--algo", choices=sorted(ALGORITHMS), default=None, help="default: read from the file")
+    parser.add_argument("--algo", choices=method_names(), default=None, help="default: read from the file")
     parser.add_argument("--skill-dim", type=int, default=None, help="skill dimension (SAC models only)")
     parser.add_argument("--discrete", action="store_true", help="one-hot skills (SAC models only)")
     parser.add_argument("--region", choices=sorted(REGIONS), default=None, help="region for share / safe coverage")

@@ -10,6 +10,7 @@ from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 import sb3_fog  # noqa: E402, F401  (registers the env ids)
 from sb3_fog import FoG, FoGWrapper  # noqa: E402
+from sb3_fog.scores import StateScore  # noqa: E402
 
 th.set_num_threads(1)
 
@@ -25,6 +26,12 @@ def tiny_fog(env, algorithm=FoG, **kwargs):
     """A FoG/METRA model small enough for unit tests."""
     options = {"learning_starts": 100, "batch_size": 32, "gradient_steps": 5, "seed": 0, **TINY, **kwargs}
     return algorithm("MlpPolicy", env, **options)
+
+
+def every_state_desirable() -> StateScore:
+    """f(s) = 1 for every state: FoG then trains as METRA does, on an env whose steps carry a score
+    (FoG refuses steps without one)."""
+    return StateScore(lambda state: True, name="every_state_desirable")
 
 
 def random_states(n: int, dim: int, seed: int = 0) -> np.ndarray:

@@ -5,7 +5,7 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from conftest import tiny_fog
+from conftest import every_state_desirable, tiny_fog
 from stable_baselines3.common.logger import Figure, KVWriter, configure
 
 from sb3_fog import FoGWrapper
@@ -52,7 +52,7 @@ def test_point_env_logs_metrics_figures_and_jsonl_and_skips_video(tmp_path):
         region=north, video_freq=80,
     )
     with pytest.warns(UserWarning, match="cannot render"):
-        _, capture = train_with(callback, short_env("sb3_fog/PointNav-v0", skill_dim=2), tmp_path, 160)
+        _, capture = train_with(callback, short_env("sb3_fog/PointNav-v0", skill_dim=2, score=every_state_desirable()), tmp_path, 160)
 
     rows = csv_rows(tmp_path)
     evaluated = [row for row in rows if row.get("eval/state_coverage")]

@@ -241,12 +241,13 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
 
 def test_record_feeds_an_old_model_the_preset_statistics_it_trained_on(tmp_path):
     # Files saved before models stored their statistics say so with --state-normalization preset.
-    from conftest import tiny_fog
+    from conftest import every_state_desirable, tiny_fog
 
     from sb3_fog.dodont.__main__ import load_episodes, main
     from sb3_fog.envs.statistics import StateStatistics
 
-    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,))
+    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
+                     score=every_state_desirable())
     model = tiny_fog(env)
     model.learn(160)
     model.save(tmp_path / "raw.zip")

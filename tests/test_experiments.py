@@ -23,7 +23,7 @@ from sb3_fog.experiments import (
 )
 from sb3_fog.experiments.checkpoints import latest_checkpoint
 from sb3_fog.experiments.cli import main
-from sb3_fog.experiments.registry import METHODS
+from sb3_fog.registry import METHODS
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 TINY = CONFIGS / "tiny_point.yaml"  # 3 epochs of 8 x 50 steps, checkpoints every 400 steps
@@ -354,8 +354,8 @@ def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, o
     report = json.loads((run / "metrics.json").read_text())
     assert report["config"]["method"] == method and report["total_timesteps"] == 800
     assert report["run"]["score_files"] == {}  # no score file, or no score at all (METRA, LSD)
-    model = METHODS[method].load(run / "model.zip", device="cpu")
-    assert type(model) is METHODS[method]
+    model = METHODS[method].algorithm.load(run / "model.zip", device="cpu")
+    assert type(model) is METHODS[method].algorithm
     if method == "metra_plus":  # phi on the re-weighted objective, as FoG's (issue 34)
         assert model.weighted_phi_objective
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
@@ -393,7 +393,7 @@ def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
 
 
 def test_methods_that_need_a_score_say_so():
-    for method in ("metra_plus", "fr_sac", "dodont", "dodont_plus"):
+    for method in ("fog", "metra_plus", "guided_lsd", "guided_diayn", "fr_sac", "dodont", "dodont_plus"):
         with pytest.raises(ConfigError, match="is missing") as error:
             load_config(TINY, overrides=[f"method={method}", "score=null"])
         assert error.value.key == "score"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 import torch as th
-from conftest import tiny_fog
+from conftest import every_state_desirable, tiny_fog
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_fog import FoGWrapper
@@ -15,7 +15,7 @@ from sb3_fog.phi import MetraPhi
 
 
 def point_model(**kwargs):
-    return tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), **kwargs)
+    return tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=every_state_desirable()), **kwargs)
 
 
 def test_actor_gradients_are_the_same_with_the_critics_frozen():

@@ -5,7 +5,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from conftest import TINY, tiny_fog
+from conftest import TINY, every_state_desirable, tiny_fog
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -354,7 +354,7 @@ def test_vec_normalize_is_refused():
 
 def test_episode_return_is_the_task_return_wherever_monitor_sits():
     def cheetah(env=None):
-        return FoGWrapper(env or gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2, phi_net_arch=(8,))
+        return FoGWrapper(env or gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2, phi_net_arch=(8,), score=every_state_desirable())
 
     returns = []
     for env in (make_vec_env(cheetah), make_vec_env("sb3_fog/HalfCheetah-v0", wrapper_class=cheetah)):

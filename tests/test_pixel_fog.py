@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from conftest import every_state_desirable
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 from sb3_fog import METRA, FoG, FoGWrapper
@@ -49,7 +50,8 @@ def right_half(frames):
 
 
 def pixel_env(score=None):
-    return FoGWrapper(MovingSquare(), skill_dim=2, score=score, phi_net_arch=(32,))
+    """The moving square; FoG trains on it as METRA without a score of its own (f = 1)."""
+    return FoGWrapper(MovingSquare(), skill_dim=2, score=score or every_state_desirable(), phi_net_arch=(32,))
 
 
 def tiny_pixel_model(env, algorithm=FoG, **kwargs):
@@ -132,7 +134,8 @@ def test_buffer_stores_frames_once_and_keeps_terminal_next_frames():
 def test_pixel_fog_on_the_pixel_cheetah_and_its_evaluation():
     from sb3_fog import evaluate_skills
 
-    env = FoGWrapper(gym.make("sb3_fog/PixelCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(16,))
+    env = FoGWrapper(gym.make("sb3_fog/PixelCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(16,),
+                     score=every_state_desirable())
     model = tiny_pixel_model(env)
     model.learn(80)
     result = evaluate_skills(model, env, n_skills=3)

@@ -10,16 +10,18 @@ from stable_baselines3 import SAC
 from sb3_fog import FoGWrapper
 from sb3_fog.envs import LAYOUTS
 from sb3_fog.saved_models import main, named_region
+from sb3_fog.scores import halfcheetah_not_flipped
 
 
-def short_env(env_id, skill_dim, steps=20):
-    return FoGWrapper(gym.make(env_id, max_episode_steps=steps), skill_dim=skill_dim, phi_net_arch=(8,))
+def short_env(env_id, skill_dim, steps=20, score=None):
+    return FoGWrapper(gym.make(env_id, max_episode_steps=steps), skill_dim=skill_dim, phi_net_arch=(8,), score=score)
 
 
 @pytest.fixture(scope="module")
 def cheetah_model(tmp_path_factory):
     path = tmp_path_factory.mktemp("models") / "fog_cheetah.zip"
-    tiny_fog(short_env("sb3_fog/HalfCheetah-v0", skill_dim=4)).learn(160).save(path)
+    env = short_env("sb3_fog/HalfCheetah-v0", skill_dim=4, score=halfcheetah_not_flipped())
+    tiny_fog(env).learn(160).save(path)
     return path
 
 
@@ -72,7 +74,8 @@ def test_cli_sac_model_on_the_point_env_needs_the_skill_dim_and_skips_video(tmp_
         (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--skill-dim", "2"], "contradicts the model"),
         (["MODEL", "--env", "sb3_fog/PointNav-v0"], "wrong env or skills"),
         (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--region", "up"], "invalid choice"),
-        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--algo", "sac"], "is --algo right?"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--algo", "sac"], "holds a FoG model, not sac's SAC"),
+        (["MODEL", "--env", "sb3_fog/HalfCheetah-v0", "--algo", "nope"], "invalid choice"),
     ],
 )
 def test_cli_reports_bad_input(cheetah_model, tmp_path, capsys, arguments, message):

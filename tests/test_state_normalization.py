@@ -1,7 +1,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import tiny_fog
+from conftest import every_state_desirable, tiny_fog
 
 from sb3_fog import FoG, FoGWrapper
 from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics, compute_state_statistics, preset_statistics
@@ -69,7 +69,8 @@ def test_preset_statistics_match_fresh_random_rollouts():
 
 
 def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
-    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=HALF, phi_net_arch=(8,))
+    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=HALF, phi_net_arch=(8,),
+                     score=every_state_desirable())
     model = tiny_fog(env).learn(100)
     assert model.state_normalization == HALF
     model.save(tmp_path / "model.zip")
@@ -83,7 +84,7 @@ def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
     from sb3_fog.saved_models import evaluate_saved_model
 
     env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
-                     state_normalization="preset", phi_net_arch=(8,))
+                     state_normalization="preset", phi_net_arch=(8,), score=every_state_desirable())
     model = tiny_fog(env).learn(100)
     model.save(tmp_path / "new.zip")
     del model.state_normalization  # as in files saved before the model kept its statistics
@@ -94,7 +95,7 @@ def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
     assert new["metrics"] == old_as_preset["metrics"]
     assert new["settings"]["state_normalization"] is not None
     other = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
-                       state_normalization=StateStatistics((0.0,) * 18, (2.0,) * 18))
+                       state_normalization=StateStatistics((0.0,) * 18, (2.0,) * 18), score=every_state_desirable())
     tiny_fog(other).learn(100).save(tmp_path / "other.zip")
     with pytest.raises(ValueError, match="other state statistics"):
         evaluate_saved_model(tmp_path / "other.zip", out_dir=tmp_path / "c", state_normalization="preset", **common)

@@ -13,13 +13,13 @@ from typing import Any
 
 from sb3_fog.experiments.config import ConfigError, ExperimentConfig, check_value, unknown_key_error
 from sb3_fog.experiments.registry import (
-    METHODS,
     RESERVED_ALGO_KWARGS,
     constructor_default,
     constructor_parameters,
     policy_names,
     torch_module_class,
 )
+from sb3_fog.registry import METHODS
 
 #: ``algo_kwargs`` with the smallest value that SB3 can train with.
 MINIMA: dict[str, int] = {
@@ -42,7 +42,7 @@ _AUTO_ENT_COEF = re.compile(r"^auto(_\d*\.?\d+(e-?\d+)?)?$")
 
 def check_algorithm(config: ExperimentConfig) -> None:
     """Raise :class:`ConfigError` naming the key for a bad policy, ``algo_kwargs`` or ``policy_kwargs`` entry."""
-    cls = METHODS[config.method]
+    cls = METHODS[config.method].algorithm
     if config.policy not in cls.policy_aliases:
         raise ConfigError(
             "policy",

@@ -14,9 +14,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from sb3_fog.experiments.config import ExperimentConfig
 from sb3_fog.experiments.env_section import computed_settings, prepare_env, state_layout
-from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, build_score, torch_module_class
+from sb3_fog.experiments.registry import build_score, torch_module_class
 from sb3_fog.metrics import Region
-from sb3_fog.registry import named_region
+from sb3_fog.registry import METHODS, named_region
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
 from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
@@ -87,13 +87,12 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
     :param seed: seed of the envs (env ``i`` resets with ``seed + i``).
     """
     env = config.env
-    batched = env.vec_scoring or (
-        score is not None and score.prefers_batches and config.method in SKILL_METHODS and env.n_envs > 1
-    )
-    if config.method in SKILL_METHODS:
+    learns_skills = METHODS[config.method].learns_skills
+    batched = env.vec_scoring or (score is not None and score.prefers_batches and learns_skills and env.n_envs > 1)
+    if learns_skills:
         factory = _skill_env_factory(config, None if batched else score)
     else:
-        assert score is not None  # validated: FR-SAC needs a score
+        assert score is not None  # validated: a method without skills (FR-SAC) is rewarded with the score
 
         def factory() -> gym.Env:
             return ScoreReward(_make_base(config), score, score_every=env.score_every)
@@ -113,7 +112,8 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     """
     env = config.env
     scoring = score if config.eval.with_score else None
-    if config.method in SKILL_METHODS:
+    learns_skills = METHODS[config.method].learns_skills
+    if learns_skills:
         skills = make_skill_space(env.skill_dim, env.discrete, env.unit_length)
     else:
         skills = make_skill_space(1)
@@ -123,7 +123,7 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
         base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
         state_normalization=_statistics(config), intrinsic_reward=False,
     )
-    if config.method not in SKILL_METHODS:
+    if not learns_skills:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)
     return wrapped
 
@@ -161,8 +161,8 @@ def algo_kwargs_for(config: ExperimentConfig) -> dict[str, Any]:
 
 
 def build_model(config: ExperimentConfig, env: VecEnv, tensorboard_log: str | Path | None) -> BaseAlgorithm:
-    """A new model: ``METHODS[method](policy, env, seed=..., tensorboard_log=..., **algo_kwargs)``."""
-    cls = METHODS[config.method]
+    """A new model: ``METHODS[method].algorithm(policy, env, seed=..., tensorboard_log=..., **algo_kwargs)``."""
+    cls = METHODS[config.method].algorithm
     return cls(
         config.policy,
         env,
@@ -191,7 +191,7 @@ def load_model(
     :param seed: seeds torch, numpy and the action space, so that the resumed session does not
         replay the random draws of the first one.
     """
-    cls = METHODS[config.method]
+    cls = METHODS[config.method].algorithm
     model = cls.load(
         model_path,
         env=env,

@@ -28,9 +28,10 @@ from gymnasium import spaces
 
 from sb3_fog.envs.rendering import RenderingBackendError, gl_errors_as_backend_errors
 from sb3_fog.experiments.config import ConfigError, EnvConfig, ExperimentConfig, shortened
-from sb3_fog.experiments.registry import METHODS, SKILL_METHODS, constructor_default
+from sb3_fog.experiments.registry import constructor_default
 from sb3_fog.metra.policies import MetraPolicy
 from sb3_fog.networks import METRA_CNN_CHANNELS
+from sb3_fog.registry import METHODS
 
 #: Seeds are below 2**32: SB3 seeds numpy's legacy generator, which takes 32 bits.
 SEED_LIMIT = 2**32
@@ -214,7 +215,7 @@ def env_spaces(env: EnvConfig) -> tuple[spaces.Space, spaces.Space] | None:
 
 def estimate_memory(config: ExperimentConfig, observation_space: spaces.Space, action_space: spaces.Space) -> MemoryEstimate:
     """The memory :class:`MemoryEstimate` of ``config``, given its base env's spaces (``gym.make``'s)."""
-    buffer_size = config.algo_kwargs.get("buffer_size", constructor_default(METHODS[config.method], "buffer_size"))
+    buffer_size = config.algo_kwargs.get("buffer_size", constructor_default(METHODS[config.method].algorithm, "buffer_size"))
     policy_bytes, phi_bytes = _network_bytes(config, observation_space, action_space)
     return MemoryEstimate(
         int(buffer_size), _transition_bytes(config, observation_space, action_space), policy_bytes, phi_bytes
@@ -223,7 +224,7 @@ def estimate_memory(config: ExperimentConfig, observation_space: spaces.Space, a
 
 def _skill_dim(config: ExperimentConfig) -> int:
     """Skill dimensions in the observations (FR-SAC's have none)."""
-    return config.env.skill_dim if config.method in SKILL_METHODS else 0
+    return config.env.skill_dim if METHODS[config.method].learns_skills else 0
 
 
 def _is_pixels(space: spaces.Space) -> bool:
@@ -244,7 +245,7 @@ def _transition_bytes(config: ExperimentConfig, observation_space: spaces.Space,
 
 def _network_bytes(config: ExperimentConfig, observation_space: spaces.Space, action_space: spaces.Space) -> tuple[int, int]:
     """Bytes of the actor and critics (target critics included), and of phi, when trained with Adam."""
-    cls = METHODS[config.method]
+    cls = METHODS[config.method].algorithm
     skills, actions = _skill_dim(config), math.prod(action_space.shape or (1,))
     shape = observation_space.shape
     features = _cnn_features(shape) if _is_pixels(observation_space) else math.prod(shape)

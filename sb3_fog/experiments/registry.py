@@ -1,4 +1,6 @@
-"""The names a config can use: methods, scores and evaluation regions, with light checks of their arguments.
+"""The names a config can use: scores and evaluation regions, with light checks of their arguments.
+
+A config's ``method`` names a record of :data:`sb3_fog.registry.METHODS`, the one table of methods.
 
 Nothing here builds a heavy object: a ``clip`` score's arguments are checked (intentions, mode,
 precision) without loading CLIP, so that every config validates on a machine without weights.
@@ -17,7 +19,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_fog.dodont import make_instruction_score
 from sb3_fog.experiments.config import ConfigError, ScoreConfig
-from sb3_fog.registry import ALGORITHMS, READY_SCORES, REGIONS
+from sb3_fog.registry import READY_SCORES, REGIONS
 from sb3_fog.scores import (
     CLIPScore,
     NoisyScore,
@@ -30,45 +32,7 @@ from sb3_fog.scores.clip import PRECISIONS
 from sb3_fog.scores.image_text import MODES, as_intentions
 
 # ---------------------------------------------------------------------------------------- methods
-#: Config ``method`` -> algorithm class. ``fr_sac`` trains on :class:`sb3_fog.wrappers.ScoreReward`,
-#: the others on :class:`sb3_fog.FoGWrapper`. ``metra_plus`` is FoG with a hand-written reward
-#: in [0, 1] as its score (e.g. ``halfcheetah_run_minus_flip``); ``dodont`` is DoDont with a
-#: saved instruction network as its score (``dodont_instruction``); ``dodont_plus`` (DoDont+) is the
-#: same algorithm with a network trained on demonstrations relabelled by a foundation-model score,
-#: named apart so that sweeps and reports keep the two methods apart.
-METHODS: dict[str, type[BaseAlgorithm]] = {
-    "fog": ALGORITHMS["fog"],
-    "metra": ALGORITHMS["metra"],
-    "metra_plus": ALGORITHMS["fog"],
-    "lsd": ALGORITHMS["lsd"],
-    "guided_lsd": ALGORITHMS["guided_lsd"],
-    "diayn": ALGORITHMS["diayn"],
-    "guided_diayn": ALGORITHMS["guided_diayn"],
-    "dodont": ALGORITHMS["dodont"],
-    "dodont_plus": ALGORITHMS["dodont"],
-    "fr_sac": ALGORITHMS["fr_sac"],
-}
-
-
-def algorithm_name(method: str) -> str:
-    """The name :func:`sb3_fog.saved_models.load_model` knows a config method's class by (METRA+ is
-    ``fog``, DoDont+ is ``dodont``): files saved before the class was recorded load by it."""
-    return next(name for name, cls in ALGORITHMS.items() if cls is METHODS[method])
-
-
-#: Methods that learn skills (FoGWrapper, phi); FR-SAC learns one policy on the score.
-SKILL_METHODS = ("fog", "metra", "metra_plus", "lsd", "guided_lsd", "diayn", "guided_diayn", "dodont", "dodont_plus")
-
-#: Methods that cannot run without a score: method -> what the score should be.
-SCORE_METHODS: dict[str, str] = {
-    "fr_sac": "FR-SAC is SAC rewarded with the score",
-    "guided_diayn": "guided DIAYN multiplies DIAYN's reward by the score f(s') (e.g. point_north)",
-    "guided_lsd": "guided LSD multiplies LSD's reward by the score f(s') (e.g. point_north)",
-    "metra_plus": "METRA+ multiplies METRA's reward by a hand-written reward in [0, 1] (e.g. halfcheetah_run_minus_flip)",
-    "dodont": "DoDont multiplies METRA's reward by its instruction network (score dodont_instruction)",
-    "dodont_plus": "DoDont+ multiplies METRA's reward by an instruction network trained on relabelled "
-    "demonstrations (score dodont_instruction; python -m sb3_fog.dodont train --relabel-...)",
-}
+# A config's method is a record of sb3_fog.registry.METHODS (class, skills or not, score needed).
 
 #: Constructor arguments the runner sets itself, and where a config sets them instead.
 RESERVED_ALGO_KWARGS: dict[str, str] = {

@@ -66,7 +66,6 @@ from sb3_fog.experiments.config import (
 from sb3_fog.experiments.env_section import computed_settings, prepare_env, state_layout, with_run_statistics
 from sb3_fog.experiments.loading import config_from_dict
 from sb3_fog.experiments.locking import run_lock
-from sb3_fog.experiments.registry import algorithm_name
 from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_candidates
 from sb3_fog.experiments.sessions import SESSIONS_FILE, SessionLog, trained_steps
 from sb3_fog.experiments.validation import SEED_LIMIT, budget_timesteps, validate_config
@@ -395,7 +394,7 @@ def evaluate_run_folder(run_dir: str | Path, random_actions: bool = False) -> tu
     :return: the run's config, the model (``None`` with ``random_actions``) and the evaluation.
     """
     config = load_run_config(run_dir)
-    model = None if random_actions else load_saved_model(Path(run_dir) / "model.zip", algorithm_name(config.method))
+    model = None if random_actions else load_saved_model(Path(run_dir) / "model.zip", config.method)
     env = build_eval_env(config, build_score(config.score, seed=config.seed))
     try:
         return config, model, evaluate_as_configured(config, model, env)

@@ -9,6 +9,7 @@ within bounds, devices torch knows, and a replay buffer and networks that fit th
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import Any
@@ -58,17 +59,14 @@ from sb3_fog.experiments.limits import (
 )
 from sb3_fog.experiments.registry import (
     HEAVY_SCORES,
-    METHODS,
     REGION_NAMES,
-    SCORE_METHODS,
     SCORES,
-    SKILL_METHODS,
     Parameter,
     constructor_parameters,
     score_uses,
     signature_parameters,
 )
-from sb3_fog.registry import named_region
+from sb3_fog.registry import METHODS, method_names, named_region
 from sb3_fog.wrappers import FoGWrapper
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
@@ -77,19 +75,22 @@ SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 #: ``gym.make``'s own keyword arguments (besides the env's).
 _GYM_MAKE_ARGS = {name: Parameter(Any, False) for name in ("max_episode_steps", "disable_env_checker", "render_mode")}
 
-#: FoGWrapper arguments the ``env`` section sets itself (or the runner does).
-_MANAGED_WRAPPER_ARGS = (
-    "env",
-    "skill_dim",
-    "discrete",
-    "unit_length",
-    "score",
-    "score_every",
-    "score_key",
-    "state_normalization",
-    "skills",
-    "phi",
-)
+#: FoGWrapper arguments the runner builds itself, each with where a config sets it instead.
+_RUNNER_WRAPPER_ARGS: dict[str, str] = {
+    "env": "it is built by the runner from env.id and env.kwargs",
+    "score": "set it with the top-level key 'score'",
+    "skills": "it is built by the runner from env.skill_dim, env.discrete and env.unit_length",
+    "phi": "it is built by the runner (the method trains its own)",
+}
+
+
+def managed_wrapper_args() -> dict[str, str]:
+    """The FoGWrapper arguments ``env.wrapper_kwargs`` cannot give, each with where a config sets it:
+    every key of the env section that FoGWrapper takes too (``env.skill_dim``, ...), and what the
+    runner builds (:data:`_RUNNER_WRAPPER_ARGS`)."""
+    wrapper, _ = signature_parameters(FoGWrapper.__init__)
+    own = {field.name: f"use 'env.{field.name}'" for field in dataclasses.fields(EnvConfig) if field.name in wrapper}
+    return {**own, **_RUNNER_WRAPPER_ARGS}
 
 
 #: Numbers of the top level and of ``eval`` with their bounds: minimum, maximum and the maximum's reason.
@@ -121,15 +122,21 @@ def validate_config(config: ExperimentConfig, machine: bool = True) -> None:
     check_text(config)  # first: the messages below quote values
     for key in ("name", "setting"):
         check_folder_name(key, getattr(config, key))
-    if config.method not in METHODS:
-        raise ConfigError("method", f"names an unknown method {config.method!r}; choose one of {', '.join(sorted(METHODS))}")
+    spec = METHODS.get(config.method)
+    if spec is None or not spec.configurable:
+        raise ConfigError(
+            "method", f"names an unknown method {config.method!r}; choose one of {', '.join(method_names(configurable=True))}"
+        )
     _check_env(config.env, config.method)
     if config.score is not None:
         validate_score(config.score, "score")
-    elif config.method in SCORE_METHODS:
-        raise ConfigError("score", f"is missing: {SCORE_METHODS[config.method]}; it needs one")
-    if config.env.vec_scoring and config.method == "fr_sac":
-        raise ConfigError("env.vec_scoring", "cannot be used with fr_sac: its reward is the score, computed inside each env")
+    elif spec.needs_score is not None:
+        raise ConfigError("score", f"is missing: {spec.needs_score}; it needs one")
+    if config.env.vec_scoring and not spec.learns_skills:
+        raise ConfigError(
+            "env.vec_scoring",
+            f"cannot be used with {config.method}: its reward is the score, computed inside each env (ScoreReward)",
+        )
     if (
         config.score is not None
         and config.env.vec_env == "subproc"
@@ -173,20 +180,21 @@ def _check_env(env: EnvConfig, method: str) -> None:
         check_range(f"env.{key}", getattr(env, key), 1, maximum)
     if env.discrete and env.skill_dim < 2:
         raise ConfigError("env.skill_dim", "must be >= 2 with discrete skills (one-hots)")
-    if env.score_key is not None and method not in SKILL_METHODS:
+    learns_skills = METHODS[method].learns_skills
+    if env.score_key is not None and not learns_skills:
         raise ConfigError("env.score_key", f"has no use with {method}: its ScoreReward scores the observation")
     _check_state_normalization(env, method)
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
     _check_env_kwargs(env)
-    if env.wrapper_kwargs and method not in SKILL_METHODS:
+    if env.wrapper_kwargs and not learns_skills:
         raise ConfigError("env.wrapper_kwargs", f"has no use with {method}: it trains on ScoreReward, not FoGWrapper")
-    parameters, _ = signature_parameters(FoGWrapper.__init__, skip=("self", *_MANAGED_WRAPPER_ARGS))
+    managed = managed_wrapper_args()
+    parameters, _ = signature_parameters(FoGWrapper.__init__, skip=("self", *managed))
     for name, value in env.wrapper_kwargs.items():
         key = f"env.wrapper_kwargs.{name}"
-        if name in _MANAGED_WRAPPER_ARGS:
-            where = f"use 'env.{name}'" if name not in ("env", "skills", "phi") else "it is built by the runner"
-            raise ConfigError(key, f"is set by the env section: {where}")
+        if name in managed:
+            raise ConfigError(key, f"is set by the env section or the runner: {managed[name]}")
         if name not in parameters:
             raise unknown_key_error(key, name, parameters, what=" (not a FoGWrapper argument)")
         check_value(key, value, parameters[name].annotation)
@@ -228,7 +236,7 @@ def _check_state_normalization(env: EnvConfig, method: str) -> None:
         return
     if value not in ("preset", "computed") and not isinstance(value, dict):
         raise ConfigError(key, f"must be preset, computed, {{mean: [...], std: [...]}} or null, got {value!r}")
-    if method not in SKILL_METHODS:
+    if not METHODS[method].learns_skills:
         raise ConfigError(key, f"has no use with {method}: it trains on raw states")
     if value == "preset":
         if registered_id(env) not in STATE_STATISTICS:

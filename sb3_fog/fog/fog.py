@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch as th
+from stable_baselines3.common.buffers import ReplayBuffer
+
+from sb3_fog.info_keys import SCORE
 
 # frozen, polyak_update_all, skill_space_of and Samples were defined here before METRA became the base
 # class; they stay importable from this module.
@@ -27,6 +31,10 @@ class ScoreGuidance:
       term by f(s') (appendix A, eq. ``dsd_fog_1``: the supremum over pi AND phi of the re-weighted
       objective), unless ``weighted_phi_objective=False``.
 
+    A guided method needs every transition's score: it refuses to store a transition whose step
+    ``info`` has no ``"score"`` (:meth:`_store_transition`). The replay buffer would store 1 for it,
+    and the method would train its unguided base without a word.
+
     :param weighted_phi_objective: re-weight the representation's objective by the scores too
         (the paper's); ``False``: only the policy's reward sees f (an ablation).
     Every other argument is passed on to the method's class.
@@ -36,6 +44,28 @@ class ScoreGuidance:
         self.weighted_phi_objective = weighted_phi_objective
         super().__init__(policy, env, *args, **kwargs)  # type: ignore[call-arg]
 
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """SB3's, after checking that every env's step carries its score (``info["score"]``).
+
+        The step's ``info`` is what the buffer reads the score from, whoever computed it
+        (:class:`sb3_fog.FoGWrapper`'s ``score``, :class:`sb3_fog.wrappers.VecStateScoring`, or the env
+        itself); a wrapper's ``score`` attribute could be set while no score reaches the buffer.
+
+        :raises ValueError: an env's step has no score, naming the fix.
+        """
+        missing = next((index for index, info in enumerate(infos) if SCORE not in info), None)
+        if missing is not None:
+            raise ValueError(missing_score_message(type(self), missing))
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
+
     def transition_scores(self, batch: Samples) -> th.Tensor:
         """f(s') of each sampled transition, shape ``(B,)``: the score stored with it."""
         return batch.scores.squeeze(-1)
@@ -43,6 +73,16 @@ class ScoreGuidance:
     def phi_objective_weights(self, batch: Samples) -> th.Tensor | None:
         """f(s') with ``weighted_phi_objective`` (the paper's objective), else ``None`` (the method's own)."""
         return self.transition_scores(batch) if self.weighted_phi_objective else None
+
+
+def missing_score_message(cls: type, env_index: int) -> str:
+    """Why the guided method ``cls`` cannot train on env ``env_index``'s steps, and the two fixes."""
+    unguided = cls.__mro__[cls.__mro__.index(ScoreGuidance) + 1].__name__
+    return (
+        f"{cls.__name__} re-weights each transition by its score f(s'), but env {env_index}'s step info has "
+        f"no 'score': give the env a score (FoGWrapper(env, score=...), or VecStateScoring around the VecEnv), "
+        f"or train {unguided}, which needs none"
+    )
 
 
 class FoG(ScoreGuidance, METRA):
@@ -59,7 +99,8 @@ class FoG(ScoreGuidance, METRA):
       ``dsd_fog_1``: the supremum over pi AND phi of the re-weighted objective), unless
       ``weighted_phi_objective=False`` (:meth:`phi_objective_weights`).
 
-    With every score 1 (an env without a score) FoG trains exactly as METRA.
+    With every score 1 FoG trains exactly as METRA; an env without a score is refused at the first
+    step of :meth:`learn` (it would train METRA): train :class:`sb3_fog.METRA` instead.
 
     Example::
 
