@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sb3_fog.envs import LAYOUTS, StateLayout
-from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics
+from sb3_fog.envs import ENV_RECORDS, LAYOUTS, EnvRecord, StateLayout
+from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics, preset_statistics
 from sb3_fog.experiments import ConfigError, expand_sweep, load_config, run_sweep
 from sb3_fog.experiments import env_section as env_section_module
 from sb3_fog.experiments.cli import main
@@ -46,11 +46,11 @@ OWN_CONFIG = {
 
 @pytest.fixture(autouse=True)
 def _own_layouts_forgotten():
-    """Each test starts without the layouts that configs registered (sb3_fog's own stay)."""
-    before = dict(LAYOUTS)
+    """Each test starts without the records that configs registered (sb3_fog's own stay)."""
+    before = dict(ENV_RECORDS)
     yield
-    LAYOUTS.clear()
-    LAYOUTS.update(before)
+    ENV_RECORDS.clear()
+    ENV_RECORDS.update(before)
     env_section_module._CONFIG_LAYOUTS.clear()
 
 
@@ -86,7 +86,7 @@ def test_train_resume_eval_and_gallery_on_an_own_env_with_computed_statistics(tm
     assert {"state_coverage", "region_share", "safe_state_coverage", "mean_score"} <= set(report["metrics"])
     assert [json.loads(line)["timesteps"] for line in (run / "eval" / "evaluations.jsonl").read_text().splitlines()] == [100, 200]
 
-    LAYOUTS.pop("own/Walker-v0", None)  # as in a new process: eval and gallery read the layout from the run
+    ENV_RECORDS.pop("own/Walker-v0", None)  # as in a new process: eval and gallery read the layout from the run
     env_section_module._CONFIG_LAYOUTS.clear()
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
     evaluated = json.loads((run / "evaluation" / "metrics.json").read_text())
@@ -121,12 +121,37 @@ def test_a_sweep_runs_an_env_named_in_gymnasiums_module_form_with_given_statisti
 def test_a_module_may_register_the_layout_and_preset_statistics_itself(tmp_path, monkeypatch):
     import own_env_package  # noqa: F401  (registers the id)
 
-    monkeypatch.setitem(LAYOUTS, "own/Walker-v0", StateLayout(position_dims=(0, 1)))
-    monkeypatch.setitem(STATE_STATISTICS, "own/Walker-v0", StateStatistics((0.0,) * 4, (1.0,) * 4))
+    statistics = StateStatistics((0.0,) * 4, (1.0,) * 4)
+    monkeypatch.setitem(ENV_RECORDS, "own/Walker-v0", EnvRecord(StateLayout(position_dims=(0, 1)), statistics))
+    assert LAYOUTS["own/Walker-v0"] == StateLayout(position_dims=(0, 1)) and STATE_STATISTICS["own/Walker-v0"] == statistics
     config = load_config(own_config(tmp_path, {"layout": None, "state_normalization": "preset"}))
     assert config.env.layout is None and config.env.state_normalization == "preset"
     with pytest.raises(ConfigError, match=r"config key 'env.layout' contradicts own/Walker-v0's own layout"):
         load_config(own_config(tmp_path, {"layout": {"position_dims": [1, 0]}}))
+
+
+def test_a_record_with_statistics_only_takes_the_configs_layout_and_keeps_them(tmp_path, monkeypatch):
+    import own_env_package  # noqa: F401  (registers the id)
+
+    statistics = StateStatistics((0.0,) * 4, (2.0,) * 4)
+    monkeypatch.setitem(ENV_RECORDS, "own/Walker-v0", EnvRecord(statistics=statistics))
+    assert "own/Walker-v0" not in LAYOUTS and STATE_STATISTICS["own/Walker-v0"] == statistics
+    with pytest.raises(ConfigError, match="config key 'env.id' names 'own/Walker-v0', which has no state layout"):
+        load_config(own_config(tmp_path, {"layout": None, "state_normalization": "preset"}))
+    config_file = own_config(tmp_path, {"state_normalization": "preset"})
+    assert main(["train", str(config_file), "--out", str(tmp_path / "run"), "--set", "epochs=1"]) == 0
+    assert ENV_RECORDS["own/Walker-v0"] == EnvRecord(StateLayout(position_dims=(0, 1)), statistics)
+    assert preset_statistics("own/Walker-v0") == statistics
+
+
+def test_the_views_of_the_records_refuse_writes_naming_the_table():
+    with pytest.raises(TypeError, match=r"LAYOUTS is a read-only view of sb3_fog.envs.ENV_RECORDS: set ENV_RECORDS\['x'\]"):
+        LAYOUTS["x"] = StateLayout(position_dims=(0,))
+    with pytest.raises(TypeError, match="STATE_STATISTICS is a read-only view"):
+        STATE_STATISTICS["x"] = StateStatistics((0.0,), (1.0,))
+    assert "x" not in ENV_RECORDS and "sb3_fog/PointNav-v0" not in STATE_STATISTICS  # the point env has no preset
+    with pytest.raises(KeyError, match="no preset state statistics for env id 'sb3_fog/PointNav-v0'"):
+        preset_statistics("sb3_fog/PointNav-v0")
 
 
 def test_a_run_folder_written_before_the_own_env_keys_still_resumes(tmp_path):

@@ -9,7 +9,8 @@ id                         obs dims  what
 ``sb3_fog/PointNav-v0``     2        a point on a plane, 50-step episodes (tests, demos)
 =========================  ========  ======================================================
 
-:data:`LAYOUTS` says where each env keeps its position and pitch in the observation, for metrics.
+:data:`ENV_RECORDS` holds one :class:`EnvRecord` per id: where the env keeps its position and pitch
+(for metrics) and its preset state statistics; :data:`LAYOUTS` is a read-only view of the layouts.
 """
 
 from __future__ import annotations
@@ -18,48 +19,38 @@ import gymnasium as gym
 
 from sb3_fog.envs.kitchen import (
     KITCHEN_ID,
-    KITCHEN_LAYOUTS,
     KITCHEN_TASKS,
     PIXEL_KITCHEN_ID,
     register_kitchen_envs,
 )
-from sb3_fog.envs.layout import StateLayout
+from sb3_fog.envs.layout import StateLayout, StateStatistics
 from sb3_fog.envs.pixel import (
     PIXEL_CHEETAH_ID,
     PIXEL_HUMANOID_ID,
-    PIXEL_LAYOUTS,
     PIXEL_PUPPET_ID,
     PIXEL_QUADRUPED_ID,
     register_pixel_envs,
 )
 from sb3_fog.envs.point import PixelPointNavEnv, PointNavEnv
-
-HALFCHEETAH_ID = "sb3_fog/HalfCheetah-v0"
-ANT_ID = "sb3_fog/Ant-v0"
-POINT_ID = "sb3_fog/PointNav-v0"
-PIXEL_POINT_ID = "sb3_fog/PixelPointNav-v0"
-
-
-LAYOUTS: dict[str, StateLayout] = {
-    HALFCHEETAH_ID: StateLayout(position_dims=(0,), pitch_dim=2),
-    ANT_ID: StateLayout(position_dims=(0, 1)),
-    POINT_ID: StateLayout(position_dims=(0, 1)),
-    PIXEL_POINT_ID: StateLayout(position_dims=(0, 1), state_key="true_state"),
-    **PIXEL_LAYOUTS,
-    **KITCHEN_LAYOUTS,
-}
+from sb3_fog.envs.records import (
+    ANT_ID,
+    ENV_RECORDS,
+    HALFCHEETAH_ID,
+    LAYOUTS,
+    PIXEL_POINT_ID,
+    POINT_ID,
+    EnvRecord,
+    env_layout,
+)
 
 
 def layout_of(env: gym.Env) -> StateLayout:
-    """The :class:`StateLayout` of a registered env (looked up by its spec id)."""
+    """The :class:`StateLayout` of a registered env (its spec id's record).
+
+    :raises KeyError: the id has no record with a layout (the message names the ids that have one).
+    """
     spec = env.unwrapped.spec
-    env_id = spec.id if spec is not None else None
-    if env_id not in LAYOUTS:
-        raise KeyError(
-            f"no state layout is known for env id {env_id!r}; pass layout=StateLayout(position_dims=...) "
-            f"explicitly (known ids: {sorted(LAYOUTS)})"
-        )
-    return LAYOUTS[env_id]
+    return env_layout(spec.id if spec is not None else None)
 
 
 def register_envs() -> None:
@@ -95,6 +86,7 @@ register_kitchen_envs()
 
 __all__ = [
     "ANT_ID",
+    "ENV_RECORDS",
     "HALFCHEETAH_ID",
     "KITCHEN_ID",
     "KITCHEN_TASKS",
@@ -107,8 +99,10 @@ __all__ = [
     "PIXEL_POINT_ID",
     "POINT_ID",
     "PixelPointNavEnv",
+    "EnvRecord",
     "PointNavEnv",
     "StateLayout",
+    "StateStatistics",
     "layout_of",
     "register_envs",
     "register_kitchen_envs",

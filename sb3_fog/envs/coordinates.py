@@ -4,8 +4,9 @@ The ready scores (:mod:`sb3_fog.scores.library`) read such coordinates, and one 
 where they are: Gymnasium's ``HalfCheetah-v5`` leaves x out of the observation by default (the pitch
 is ``obs[1]``), ``sb3_fog/HalfCheetah-v0`` keeps it (``obs[2]``). :func:`state_coordinates_of`
 reads the layout off the env itself: Gymnasium's HalfCheetah and Ant by their class and their
-``exclude_current_positions_from_observation`` setting, sb3_fog's other envs by their id's
-:class:`~sb3_fog.envs.StateLayout`.
+``exclude_current_positions_from_observation`` setting, sb3_fog's other envs by their id's record
+(:data:`~sb3_fog.envs.ENV_RECORDS`: its :class:`~sb3_fog.envs.StateLayout`, or the body whose whole
+state the observation is).
 """
 
 from __future__ import annotations
@@ -14,8 +15,7 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 
-from sb3_fog.envs import LAYOUTS
-from sb3_fog.envs.pixel import HALFCHEETAH_FRAMES_ID
+from sb3_fog.envs import ENV_RECORDS
 
 #: Gymnasium's MuJoCo bodies (the module of the env class, without its ``_vN``): (the layout with the
 #: positions in the observation, its coordinates, how many leading positions
@@ -25,8 +25,6 @@ _MUJOCO_BODIES: dict[str, tuple[str, dict[str, int], int]] = {
     "ant": ("[x, y, z, quaternion (4), 8 joint angles, 14 velocities, ...]", {"x": 0, "y": 1, "x_velocity": 15}, 2),
 }
 _MUJOCO_PACKAGE = "gymnasium.envs.mujoco."
-#: sb3_fog's ids whose observation is a body's whole state ``[qpos, qvel]``, as Gymnasium's with positions.
-_FULL_STATE_IDS: dict[str, str] = {HALFCHEETAH_FRAMES_ID: "half_cheetah"}
 
 
 @dataclass(frozen=True)
@@ -53,8 +51,9 @@ def state_coordinates_of(env: gym.Env, score_key: str | None = None) -> StateCoo
     """Where ``env``'s raw observation (or ``info[score_key]``) keeps its named coordinates.
 
     The layout is known for Gymnasium's HalfCheetah and Ant (v4, v5 and subclasses such as
-    sb3_fog's, with or without positions) and for the ids of :data:`sb3_fog.envs.LAYOUTS` (e.g. the
-    point env, and ``info["true_state"]`` of the pixel envs). It is unknown when a wrapper changes
+    sb3_fog's, with or without positions) and for the ids whose record (:data:`sb3_fog.envs.ENV_RECORDS`)
+    has a layout (e.g. the point env, and ``info["true_state"]`` of the pixel envs) or names the body
+    whose whole state the observation is. It is unknown when a wrapper changes
     a MuJoCo body's observation shape (or makes the id's layout too short), and for any other env.
 
     :param env: the env whose states are scored (wrappers included).
@@ -71,9 +70,10 @@ def state_coordinates_of(env: gym.Env, score_key: str | None = None) -> StateCoo
         if excluded is None or shape != unwrapped.observation_space.shape:
             return unknown  # e.g. a wrapper reshapes the observation: nothing says where the coordinates went
         return _mujoco_coordinates(name, body, bool(excluded))
-    if score_key is None and spec is not None and spec.id in _FULL_STATE_IDS:
-        return _mujoco_coordinates(name, _FULL_STATE_IDS[spec.id], excluded=False)
-    layout = LAYOUTS.get(spec.id) if spec is not None else None
+    record = ENV_RECORDS.get(spec.id) if spec is not None else None
+    if score_key is None and record is not None and record.full_state_of is not None:
+        return _mujoco_coordinates(name, record.full_state_of, excluded=False)
+    layout = record.layout if record is not None else None
     if layout is None or layout.state_key != (score_key or "state"):
         return unknown
     indices = dict(zip(("x", "y"), layout.position_dims))

@@ -1,72 +1,35 @@
-"""Fixed per-dimension state statistics, as METRA normalises its state observations.
+"""Fixed per-dimension state statistics, as METRA normalises its state observations: computing them
+from random-action rollouts, finding those an env (or a VecEnv) normalises with, and comparing a
+model's with an env's.
 
-METRA feeds the policy, the critics and phi ``(s - mean) / std`` with statistics fixed before
-training (its "preset" normaliser), taken from random-action rollouts. :data:`STATE_STATISTICS`
-holds ours for the state envs, computed with :func:`compute_state_statistics` (10,000 random
-rollouts of 50 steps each, no early termination, seed 0)::
+The preset statistics of each env id are in its record (:data:`sb3_fog.envs.records.ENV_RECORDS`);
+:data:`STATE_STATISTICS` is a read-only view of them. Print the statistics of random rollouts::
 
     python -m sb3_fog.envs.statistics sb3_fog/HalfCheetah-v0 sb3_fog/Ant-v0
-
-Scores and metrics never see these: they read the raw state in ``info["state"]``.
 """
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
-from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+# StateStatistics lives beside StateLayout, and the presets in the env records (which need both);
+# both stay importable from here
+from sb3_fog.envs.layout import StateStatistics
+from sb3_fog.envs.records import STATE_STATISTICS, preset_statistics
 
-@dataclass(frozen=True)
-class StateStatistics:
-    """The mean and standard deviation of each state dimension.
-
-    :param mean: per-dimension mean.
-    :param std: per-dimension standard deviation (all > 0).
-    """
-
-    mean: tuple[float, ...]
-    std: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        if len(self.mean) != len(self.std):
-            raise ValueError(f"mean has {len(self.mean)} dims but std has {len(self.std)}")
-        if not all(np.isfinite(self.mean)) or not all(np.isfinite(self.std)) or min(self.std, default=1.0) <= 0:
-            raise ValueError("state statistics must be finite with std > 0")
-
-    @property
-    def dim(self) -> int:
-        return len(self.mean)
-
-    @cached_property
-    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        # float32, built once: normalize runs on every env step
-        return np.asarray(self.mean, dtype=np.float32), np.asarray(self.std, dtype=np.float32)
-
-    def normalize(self, states: np.ndarray) -> np.ndarray:
-        """``(states - mean) / std`` over the last axis, as float32 (a state or a batch)."""
-        mean, std = self._arrays
-        return (np.asarray(states, dtype=np.float32) - mean) / std
-
-
-#: Per-env statistics (see the module docstring for how they were computed).
-STATE_STATISTICS: dict[str, StateStatistics] = {
-    "sb3_fog/HalfCheetah-v0": StateStatistics(
-        mean=(-0.0670323, -0.0865764, 0.0922945, 0.00936196, 0.0283266, -0.00816951, 0.0127992, -0.0562473, -0.0483318, -0.0668259, -0.0509105, 0.0470014, 0.0239111, -0.0492569, 0.0302808, 0.00883365, 0.0106658, -0.00894778),
-        std=(0.405932, 0.0763527, 0.247846, 0.25057, 0.270252, 0.262347, 0.321702, 0.291813, 0.277742, 0.735417, 0.775692, 1.58038, 5.51831, 6.67654, 6.83573, 6.27113, 6.43063, 5.9447),
-    ),
-    "sb3_fog/Ant-v0": StateStatistics(
-        mean=(-0.000746441, 0.00561537, 0.712546, 0.83879, 0.000168091, -0.00245925, 0.00193577, 0.00021574, 0.857371, 0.000149219, -0.858708, -0.000539069, -0.857354, 0.00102852, 0.857768, 0.000979543, 0.00100167, -0.0214121, -0.000881251, -0.00502848, 2.85093e-05, -0.000903797, 0.272675, 0.000464674, -0.271933, -0.000940137, -0.2714, 0.000396003, 0.272258),
-        std=(0.63942, 0.634101, 0.172382, 0.293053, 0.205694, 0.206823, 0.354513, 0.402419, 0.310931, 0.402709, 0.310716, 0.40255, 0.310548, 0.402445, 0.310619, 0.820851, 0.821008, 0.98089, 1.74253, 1.74849, 1.85933, 4.50808, 4.37603, 4.50468, 4.37162, 4.50743, 4.36931, 4.51608, 4.36707),
-    ),
-}
-#: Same body and state layout as HalfCheetah-v0 (only the floor and the camera differ).
-STATE_STATISTICS["sb3_fog/HalfCheetahFrames-v0"] = STATE_STATISTICS["sb3_fog/HalfCheetah-v0"]
+__all__ = [
+    "STATE_STATISTICS",
+    "StateStatistics",
+    "check_same_state_normalization",
+    "compute_state_statistics",
+    "preset_statistics",
+    "state_normalization_of",
+]
 
 
 def state_normalization_of(env: Any) -> StateStatistics | None:
@@ -110,16 +73,6 @@ def check_same_state_normalization(model: Any, env: Any) -> None:
             f"the evaluation env feeds the policy {describe(actual)}, but the model was trained on {describe(expected)}: "
             "build it with the training env's FoGWrapper(state_normalization=...)"
         )
-
-
-def preset_statistics(env_id: str | None) -> StateStatistics:
-    """The :data:`STATE_STATISTICS` entry of ``env_id``, or a ``KeyError`` naming the known ids."""
-    if env_id not in STATE_STATISTICS:
-        raise KeyError(
-            f"no preset state statistics for env id {env_id!r} (known: {sorted(STATE_STATISTICS)}); pass "
-            "StateStatistics(mean, std) yourself, e.g. from compute_state_statistics(env_id)"
-        )
-    return STATE_STATISTICS[env_id]
 
 
 def compute_state_statistics(
@@ -166,7 +119,7 @@ def compute_state_statistics(
 
 
 def _main() -> None:
-    parser = argparse.ArgumentParser(description="Print state statistics of random rollouts (for STATE_STATISTICS).")
+    parser = argparse.ArgumentParser(description="Print state statistics of random rollouts (for an env's record, sb3_fog.envs.records).")
     parser.add_argument("env_ids", nargs="+")
     parser.add_argument("--rollouts", type=int, default=10_000)
     parser.add_argument("--length", type=int, default=50)

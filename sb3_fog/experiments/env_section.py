@@ -9,9 +9,8 @@ An env that sb3_fog does not ship::
       layout: {position_dims: [0, 1]}  # sb3_fog.envs.StateLayout's keys: obs[0] = x, obs[1] = y
       state_normalization: computed    # or {mean: [...], std: [...]}, or preset, or null
 
-A module may put its env's layout into :data:`sb3_fog.envs.LAYOUTS` and its statistics into
-:data:`sb3_fog.envs.statistics.STATE_STATISTICS` itself; the config then needs neither key
-(``preset`` finds the statistics). ``computed`` statistics are computed once, when a run starts
+A module may give its env a record itself (``sb3_fog.envs.ENV_RECORDS[id] = EnvRecord(layout=...,
+statistics=...)``); the config then needs neither key (``preset`` finds the statistics). ``computed`` statistics are computed once, when a run starts
 (:func:`with_run_statistics`), and recorded as ``{mean, std}`` in the run folder's ``config.yaml``,
 so that ``eval``, ``gallery`` and ``--resume`` use the same ones.
 """
@@ -25,7 +24,8 @@ import re
 import sys
 from typing import Any
 
-from sb3_fog.envs import LAYOUTS, StateLayout
+from sb3_fog.envs import ENV_RECORDS, EnvRecord, StateLayout
+from sb3_fog.envs.records import env_layout
 from sb3_fog.envs.statistics import compute_state_statistics
 from sb3_fog.experiments.config import ConfigError, EnvConfig, ExperimentConfig, read_dataclass
 
@@ -34,7 +34,7 @@ MODULE_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 #: ``state_normalization: computed``'s rollouts when the config does not say: as the presets were computed.
 COMPUTED_DEFAULTS: dict[str, int] = {"n_rollouts": 10_000, "rollout_length": 50, "seed": 0}
 
-#: Env ids whose :data:`LAYOUTS` entry came from a config's ``env.layout`` (a later config may replace them).
+#: Env ids whose record's layout came from a config's ``env.layout`` (a later config may replace it).
 _CONFIG_LAYOUTS: set[str] = set()
 
 
@@ -82,21 +82,22 @@ def config_layout(env: EnvConfig) -> StateLayout | None:
 
 
 def shipped_layout(env: EnvConfig) -> StateLayout | None:
-    """The layout sb3_fog (or the env's module) registered for the env, not one that a config gave."""
+    """The layout of the env's record from sb3_fog (or the env's module), not one that a config gave."""
     env_id = registered_id(env)
-    return None if env_id in _CONFIG_LAYOUTS else LAYOUTS.get(env_id)
+    record = ENV_RECORDS.get(env_id)
+    return None if env_id in _CONFIG_LAYOUTS or record is None else record.layout
 
 
 def state_layout(env: EnvConfig) -> StateLayout:
-    """Where the metrics find position and pitch: ``env.layout``, else :data:`LAYOUTS`'s entry.
+    """Where the metrics find position and pitch: ``env.layout``, else the layout of the env's record.
 
     :raises KeyError: neither is there (validation refuses such a config first).
     """
-    return config_layout(env) or LAYOUTS[registered_id(env)]
+    return config_layout(env) or env_layout(registered_id(env))
 
 
 def prepare_env(env: EnvConfig) -> None:
-    """Import the env's modules and put ``env.layout`` into :data:`LAYOUTS`.
+    """Import the env's modules and put ``env.layout`` into the env's record (:data:`~sb3_fog.envs.ENV_RECORDS`).
 
     Code outside the experiments (``sb3-fog eval``, the gallery, :func:`sb3_fog.envs.layout_of`, the
     ready scores' :func:`sb3_fog.envs.coordinates.state_coordinates_of`) finds a layout by env id, as
@@ -111,8 +112,10 @@ def prepare_env(env: EnvConfig) -> None:
     layout = config_layout(env)
     if layout is None or shipped_layout(env) is not None:
         return
-    LAYOUTS[registered_id(env)] = layout
-    _CONFIG_LAYOUTS.add(registered_id(env))
+    env_id = registered_id(env)
+    # a module's record may hold statistics without a layout: keep them
+    ENV_RECORDS[env_id] = dataclasses.replace(ENV_RECORDS.get(env_id, EnvRecord()), layout=layout)
+    _CONFIG_LAYOUTS.add(env_id)
 
 
 def computed_settings(env: EnvConfig) -> dict[str, Any] | None:
