@@ -86,3 +86,18 @@ def _dict_env():
         action_space = spaces.Box(-1, 1, (2,))
 
     return DictEnv()
+
+
+def test_a_method_trains_and_is_evaluated_on_skill_envs_alone(tmp_path):
+    from sb3_fog import METRA, evaluate_skills
+    from sb3_fog.callbacks import SkillEvaluationCallback
+
+    env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())
+    eval_env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())
+    model = METRA("MlpPolicy", env, learning_starts=40, batch_size=16, gradient_steps=1, train_freq=(20, "step"),
+                  policy_kwargs={"net_arch": [16]}, phi_net_arch=(16,), seed=0)
+    callback = SkillEvaluationCallback(eval_env, eval_freq=40, n_skills=2, log_dir=tmp_path)
+    model.learn(80, callback=callback)
+    assert callback.last_evaluation is not None and model.num_timesteps == 80
+    result = evaluate_skills(model, eval_env, n_skills=3)
+    assert len(result.trajectories) == 3 and result.mean_score is not None
