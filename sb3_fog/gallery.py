@@ -215,20 +215,17 @@ def checked_model_path(model_path: str | Path) -> Path:
 
 
 def load_run_model(path: Path, config: ExperimentConfig) -> BaseAlgorithm:
-    """Load the model on the CPU (:func:`sb3_fog.saved_models.load_model`) and check it is the config's method.
+    """Load the model on the CPU as its config's method (:func:`sb3_fog.saved_models.load_model`: a
+    file that records its class must hold the method's; an older one loads as the method's class).
 
     :param path: the model file.
     :param config: its run's config.
     :raises GalleryError: when the file does not load, or holds another algorithm than ``config.method``.
     """
     try:
-        model = load_model(path)
+        return load_model(path, config.method)
     except (ValueError, KeyError, OSError, RuntimeError) as error:
         raise GalleryError(f"could not load {path}: {error}") from error
-    expected = METHODS[config.method].algorithm
-    if not isinstance(model, expected):
-        raise GalleryError(f"{path} holds a {type(model).__name__} model, but its config says method {config.method!r}")
-    return model
 
 
 def evaluation_env(config: ExperimentConfig) -> gym.Env:

@@ -160,6 +160,15 @@ def test_a_file_without_a_recorded_class_is_sniffed_or_told(saved, tmp_path):
     assert type(load_model(old_fr_sac)) is SAC and type(load_model(old_fr_sac, "fr_sac")) is FRSAC
 
 
+def test_the_gallery_loads_a_run_model_as_its_configs_method(saved, tmp_path):
+    from sb3_fog.gallery import GalleryError, load_run_model
+
+    old_fr_sac = forged(saved / "fr_sac.zip", tmp_path / "old_fr_sac.zip", {"algorithm_name": None})
+    assert type(load_run_model(old_fr_sac, load_config(TINY, overrides=["method=fr_sac", "algo_kwargs={device: cpu}"]))) is FRSAC
+    with pytest.raises(GalleryError, match="holds a FoG model, not metra's METRA"):
+        load_run_model(saved / "fog.zip", load_config(TINY, overrides=["method=metra", "score=null"]))
+
+
 @pytest.mark.parametrize(("name", "message"), [
     ("os.system", "records the class 'os.system', which sb3_fog does not load"),
     ("NotAClass", "which sb3_fog does not load .*known: .*FRSAC, FoG"),
