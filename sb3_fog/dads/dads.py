@@ -63,7 +63,11 @@ def require_score(model: METRA) -> None:
     """Refuse to build a guided method on envs without a score: it would train the unguided one unseen."""
     if model.env is None or unwrap_vec_wrapper(model.env, VecStateScoring) is not None:  # scored per batch of envs
         return
-    if all(score is None for score in model.env.get_attr("score")):
+    try:
+        scores = model.env.get_attr("score")
+    except AttributeError:  # not FoGWrappers: the scores arrive in the steps' infos, if at all
+        return
+    if all(score is None for score in scores):
         name = type(model).__name__
         raise ValueError(
             f"{name} multiplies its method's reward by the score f(s') of the reached state, and the env has "
