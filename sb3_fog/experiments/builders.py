@@ -19,7 +19,7 @@ from sb3_fog.metrics import Region
 from sb3_fog.registry import METHODS, named_region
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
-from sb3_fog.wrappers import FoGWrapper, SkillFreeObservation
+from sb3_fog.wrappers import FoGWrapper, SkillEnv, SkillFreeObservation
 from sb3_fog.wrappers.score_reward import ScoreReward
 from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
@@ -66,7 +66,8 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             score_every=env.score_every,
             score_key=env.score_key,
             state_normalization=_statistics(config),
-            # FoG, METRA, LSD and DoDont relabel every reward with their own phi
+            # the methods relabel every reward with their own phi: no reward layer, no phi here (a SkillEnv
+            # inside a switched-off FoGWrapper, which takes the wrapper_kwargs validation checks against it)
             **{"intrinsic_reward": False, **env.wrapper_kwargs},
         )
 
@@ -105,7 +106,7 @@ def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) ->
 
 
 def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
-    """One FoGWrapper-wrapped env for skill evaluation, with the model's skill space.
+    """One :class:`~sb3_fog.wrappers.SkillEnv` for skill evaluation, with the model's skill space.
 
     FR-SAC's policy takes no skill: it gets a one-dimensional skill space, removed from its
     observations by :class:`SkillFreeObservation`.
@@ -119,9 +120,9 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
         skills = make_skill_space(1)
     base = _make_base(config)
     # validation allows state_normalization for skill methods only
-    wrapped: gym.Env = FoGWrapper(
+    wrapped: gym.Env = SkillEnv(
         base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
-        state_normalization=_statistics(config), intrinsic_reward=False,
+        state_normalization=_statistics(config),
     )
     if not learns_skills:
         wrapped = SkillFreeObservation(wrapped, base.observation_space)
