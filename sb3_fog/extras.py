@@ -43,9 +43,14 @@ class MissingExtra(ImportError):
 
     def __init__(self, feature: str, module: str, alternative: str = "") -> None:
         distribution, extra = OPTIONAL[module.split(".")[0]]
-        self.feature, self.extra, self.distribution = feature, extra, distribution
+        self.feature, self.module, self.alternative = feature, module, alternative
+        self.extra, self.distribution = extra, distribution
         message = f'{feature} need {distribution}: pip install "sb3-fog[{extra}]"'
         super().__init__(message + (f"; {alternative}" if alternative else ""), name=module)
+
+    def __reduce__(self) -> tuple[type[MissingExtra], tuple[str, str, str]]:
+        # rebuilt from its own arguments (not the message) where a process pool sends it back
+        return type(self), (self.feature, self.module, self.alternative)
 
 
 def require(module: str, feature: str, alternative: str = "") -> ModuleType:

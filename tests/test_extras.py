@@ -7,6 +7,7 @@ from __future__ import annotations
 import configparser
 import json
 import os
+import pickle
 import re
 import subprocess
 import sys
@@ -67,6 +68,7 @@ def test_the_error_names_the_package_and_the_extra():
     error = MissingExtra("mp4 videos", "imageio_ffmpeg", alternative="or write a .gif")
     assert str(error) == 'mp4 videos need imageio-ffmpeg: pip install "sb3-fog[report]"; or write a .gif'
     assert isinstance(error, ImportError) and error.extra == "report"
+    assert str(pickle.loads(pickle.dumps(error))) == str(error)  # e.g. from a sweep's worker process
 
 
 def test_an_import_error_inside_an_installed_package_is_not_called_a_missing_extra(tmp_path, monkeypatch):
