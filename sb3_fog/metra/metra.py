@@ -32,7 +32,7 @@ from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy, require_b
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi
 from sb3_fog.skills import SkillSpace
-from sb3_fog.wrappers.access import pass_task_reward
+from sb3_fog.wrappers.access import pass_task_reward, skill_space_of
 from sb3_fog.wrappers.skill_observation import split_skill
 
 Samples = SkillReplayBufferSamples | SkillDictReplayBufferSamples
@@ -65,20 +65,6 @@ def frozen(parameters: list[th.nn.Parameter]) -> Iterator[None]:
         for parameter, flag in zip(parameters, flags):
             parameter.requires_grad_(flag)
 
-
-def skill_space_of(env: VecEnv) -> SkillSpace:
-    """The skill space of a (vectorised) :class:`~sb3_fog.wrappers.SkillEnv`, or a clear error."""
-    try:
-        skill_spaces = env.get_attr("skill_space")
-    except AttributeError as error:
-        raise TypeError(
-            "FoG/METRA train on environments wrapped in sb3_fog.SkillEnv (it draws the skills and scores the "
-            "states; sb3_fog.FoGWrapper, for stock SB3, holds one too); wrap your env: "
-            "METRA('MlpPolicy', SkillEnv(gym.make(...), skill_dim=...))"
-        ) from error
-    if any(space != skill_spaces[0] for space in skill_spaces):
-        raise ValueError(f"all envs must share one skill space, got {skill_spaces}")
-    return skill_spaces[0]
 
 
 class METRA(SAC):

@@ -7,6 +7,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np  # noqa: F401  (the doctest uses it)
 
+from sb3_fog.info_keys import SCORE, TASK_REWARD
 from sb3_fog.scores.base import Score
 from sb3_fog.wrappers.state_scoring import StateScoring
 
@@ -38,5 +39,5 @@ class ScoreReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
         obs, task_reward, terminated, truncated, info = self.env.step(action)
-        info["task_reward"] = float(task_reward)
-        return obs, float(info["score"]), terminated, truncated, info
+        info[TASK_REWARD] = float(task_reward)
+        return obs, float(info[SCORE]), terminated, truncated, info

@@ -9,6 +9,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
+from sb3_fog.info_keys import RAW_OBSERVATION, SKILL
 from sb3_fog.skills import SkillSpace
 
 ObservationT = TypeVar("ObservationT", np.ndarray, th.Tensor)
@@ -110,13 +111,13 @@ class SkillObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return int(np.prod(self.state_shape))
 
     def _observe(self, state: np.ndarray, info: dict[str, Any]) -> Any:
-        info["skill"] = self.skill.copy()
+        info[SKILL] = self.skill.copy()
         if self.kind == "pixels":
             frames = np.asarray(state, dtype=np.uint8)
-            info["state"] = frames
+            info[RAW_OBSERVATION] = frames
             return {"pixels": np.ascontiguousarray(frames.transpose(2, 0, 1)), "skill": self.skill.copy()}
         state = np.asarray(state, dtype=np.float32)
-        info["state"] = state.copy()
+        info[RAW_OBSERVATION] = state.copy()
         return np.concatenate([state, self.skill])
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:

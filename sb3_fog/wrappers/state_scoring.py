@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.envs.coordinates import StateCoordinates, state_coordinates_of
+from sb3_fog.info_keys import SCORE
 from sb3_fog.scores.base import Score, checked_scores
 
 
@@ -77,7 +78,7 @@ class StateScoring(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if self._steps % self.score_every == 0:
             self._held = float(checked_scores(self.score, np.asarray(self._scored(obs, info))[None])[0])
         self._steps += 1
-        info["score"] = self._held
+        info[SCORE] = self._held
         return obs, reward, terminated, truncated, info
 
     def _scored(self, obs: Any, info: dict[str, Any]) -> Any:

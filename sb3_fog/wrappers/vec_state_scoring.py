@@ -6,6 +6,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
+from sb3_fog.info_keys import RAW_OBSERVATION, SCORE
 from sb3_fog.scores.base import Score, checked_scores
 from sb3_fog.wrappers.state_scoring import adapted_score, checked_stride
 
@@ -47,7 +48,7 @@ class VecStateScoring(VecEnvWrapper):
         super().__init__(venv)
         self.score_key = score_key
         # SkillObservation puts the raw observation in info["state"]: the batch is read from info.
-        self._info_key = "state" if score_key is None else score_key
+        self._info_key = RAW_OBSERVATION if score_key is None else score_key
         self.score_every = checked_stride(score, score_every)
         self.score = self._adapted(score)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
@@ -76,7 +77,7 @@ class VecStateScoring(VecEnvWrapper):
                 ) from error
             self._held[due] = checked_scores(self.score, states)
         for i, info in enumerate(infos):
-            info["score"] = float(self._held[i])
+            info[SCORE] = float(self._held[i])
         # a finished episode restarts its stride (the VecEnv has already reset it)
         self._steps = np.where(dones, 0, self._steps + 1)
         return obs, rewards, dones, infos
