@@ -170,7 +170,8 @@ class FoGWrapper(SkillReward):
         if self._weights_seed is not None:
             # Before the first reward: the default phi's weights from the reset seed, if this env trains it
             # itself (a PhiTrainingCallback, which detaches the trainer first, seeds the phi it takes).
-            if self.default_phi_unseeded and self.trainer is not None and self.trainer.memory.size == 0 and self.phi is not None:
+            trains_own_phi = self.intrinsic_reward and self.trainer is not None and self.trainer.memory.size == 0
+            if self.default_phi_unseeded and trains_own_phi and self.phi is not None:
                 seeded_phi_weights(self.phi, derived_seed(self._weights_seed, _PHI_WEIGHTS_STREAM))
                 self.default_phi_unseeded = False
             self._weights_seed = None
