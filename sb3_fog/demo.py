@@ -3,8 +3,7 @@
 Run ``sb3-fog demo`` (or ``./run.sh demo``; ``python -m sb3_fog.demo`` is the same). It trains METRA
 and FoG with a "stay in the north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic
 skills of each and of a random policy, prints state coverage and the share of coverage in the north,
-and writes a figure of the skills' trajectories to ``demo_skills.png``. The same function backs the
-learning benchmark (``benchmarks/learning_point.py``) at a larger budget.
+and writes a figure of the skills' trajectories to ``demo_skills.png``.
 
 ``sb3-fog demo --pretrained`` trains nothing: it evaluates the trained HalfCheetah models
 committed under ``models/`` (METRA and FoG, "do not flip over") as their runs' configs say, prints

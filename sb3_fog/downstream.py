@@ -96,9 +96,8 @@ class SkillSelection(gym.Wrapper):
     reaching the goal (``gamma * V(s')`` of a state that never learns it is running out of time),
     and the controller's sparse reward barely shapes it. With the time left in the observation the
     task is a finite-horizon MDP, and its end is a true end: the time limit's truncation is passed
-    on as ``terminated`` (``info["time_limit"] = True``). Measured on HalfCheetah with METRA+
-    skills (``benchmarks/RESULTS.md``): without it a SAC controller ran away from its goals after
-    3,000 choices; with it, it reached all of them.
+    on as ``terminated`` (``info["time_limit"] = True``). ``time_left=False`` keeps the paper's
+    observation.
 
     :param env: the task env (e.g. :class:`GoalReaching` over a state env); flat Box observations.
     :param skill_policy: the trained model (FoG / METRA / LSD / SAC on FoGWrapper observations).

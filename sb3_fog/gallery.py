@@ -31,8 +31,8 @@ Animations need an env that renders ``rgb_array`` frames and a GL backend (``MUJ
 ``osmesa``, see :mod:`sb3_fog.envs.rendering`). Without them (the point env; a machine without EGL)
 the page is written all the same, without animations, and says why; a warning goes to stderr.
 The default size (51 frames of 160 x 128 pixels per skill, 10 fps, H.264 at constant rate factor 25)
-keeps a page of all 48 HalfCheetah skills under 3 MB, small enough to mail; as GIFs the same page is
-~18 MB (docs/gallery.md, ``benchmarks/gallery_size.py``).
+keeps a page of all 48 HalfCheetah skills small enough to mail, several times smaller than GIFs
+(docs/gallery.md).
 """
 
 from __future__ import annotations
@@ -83,8 +83,8 @@ PAGE_FILE = "index.html"
 DEFAULT_FRAMES = 50
 DEFAULT_FPS = 10.0
 DEFAULT_WIDTH = 160
-#: The animation formats and their MIME types. MP4 (H.264) plays in every current browser and is ~10x
-#: smaller than a GIF of the same frames at better quality (``benchmarks/gallery_size.py``).
+#: The animation formats and their MIME types. MP4 (H.264) plays in every current browser and is much
+#: smaller than a GIF of the same frames (docs/gallery.md).
 ANIMATION_FORMATS = {"mp4": "video/mp4", "gif": "image/gif"}
 DEFAULT_FORMAT = "mp4"
 #: H.264's constant rate factor and x264 preset of the gallery's MP4s: the largest quality at which 48
@@ -113,7 +113,7 @@ class AnimationSettings:
     :param fps: frames per second.
     :param width: frame width in pixels; the height is 3/4 of it, less the 4-pixel colour bar, rounded
         so that frame and bar fill whole 16-pixel video blocks.
-    :param format: ``"mp4"`` (H.264, a ``<video>``) or ``"gif"`` (an ``<img>``, ~10x the bytes).
+    :param format: ``"mp4"`` (H.264, a ``<video>``) or ``"gif"`` (an ``<img>``, several times the bytes).
     :param crf: H.264's constant rate factor of an MP4 (0 lossless to 51 worst; +6 about halves the bytes).
     :param preset: x264's preset of an MP4 (:data:`sb3_fog.video.X264_PRESETS`; slower: fewer bytes).
     """

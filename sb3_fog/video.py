@@ -10,13 +10,13 @@ as in :func:`sb3_fog.evaluate_skills`, so with the same seed and skills (the fir
 evaluation skills) the video shows the first ``k`` evaluated rollouts.
 
 MuJoCo renders headless through EGL (``MUJOCO_GL=egl`` unless already set). Shadows, reflections
-and multisampling are switched off: they cost ~25x the render time (~60 ms to ~2 ms for a 160 x 120
-frame on a CPU) and are not needed to see what a skill does.
+and multisampling are switched off: they multiply the render time on a CPU and are not needed to
+see what a skill does.
 
 The file type follows the suffix: ``.mp4`` (H.264 through the ffmpeg binary of the ``imageio-ffmpeg``
 package: yuv420p, the index at the front, so that every current browser plays it as it loads) or
-``.gif`` (imageio's pillow plugin). An mp4 is ~10x smaller than a GIF of the same frames at better
-quality (``benchmarks/gallery_size.py``).
+``.gif`` (imageio's pillow plugin). An mp4 is much smaller than a GIF of the same frames
+(docs/gallery.md).
 """
 
 from __future__ import annotations
@@ -46,10 +46,10 @@ EnvSource = str | EnvSpec | Callable[[], gym.Env]
 DEFAULT_RENDER_KWARGS: dict[str, Any] = {"width": 160, "height": 120}
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: H.264's constant rate factor of an ``.mp4`` (0: lossless, 51: worst; +6 about halves the file).
-#: 20 (imageio's quality 6, this module's value before it was a parameter) is near transparent.
+#: 20 (imageio's quality 6) is near transparent.
 DEFAULT_CRF = 20
 #: x264's speed / size trade-off of an ``.mp4``: "veryslow" writes ~20% fewer bytes at the same
-#: quality for ~2x the encoding time; "medium", x264's default, keeps long videos quick to write.
+#: quality for more encoding time; "medium", x264's default, keeps long videos quick to write.
 DEFAULT_PRESET = "medium"
 X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow")
 _COLOR_BAR = 4  # pixels of the skill-coloured bar above each tile

@@ -28,11 +28,11 @@ class DoDont(FoG):
 
     :param instruction_coefficient: the scale of the instruction network's output.
     :param weighted_phi_objective: re-weight phi's objective by the (scaled) instruction network too,
-        as FoG does (the default since issue 34). DoDont uses the network as the distance of
+        as FoG does (the default). DoDont uses the network as the distance of
         distance-maximising skill discovery, and as for FoG (the FoG paper's appendix A) the
         objective with that distance is a supremum over pi and phi of the re-weighted
         ``p(s, s') (phi(s') - phi(s))^T z``: phi trains on it as the policy does. ``False`` trains phi
-        on METRA's unweighted objective, as DoDont's committed results in ``benchmarks/RESULTS.md`` did.
+        on METRA's unweighted objective (an earlier default: CHANGELOG.md).
     Other parameters are :class:`sb3_fog.FoG`'s (so :class:`sb3_fog.METRA`'s).
     """
 

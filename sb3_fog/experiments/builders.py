@@ -135,7 +135,7 @@ def eval_region(config: ExperimentConfig) -> Region | None:
 
 
 def eval_seed(config: ExperimentConfig) -> int:
-    """The seed of the evaluation skills: ``eval.seed``, or 1000 + the run's seed (as benchmarks/ does)."""
+    """The seed of the evaluation skills: ``eval.seed``, or 1000 + the run's seed (apart from the training seeds)."""
     return config.eval.seed if config.eval.seed is not None else 1000 + config.seed
 
 

@@ -115,8 +115,8 @@ class FoG(ScoreGuidance, METRA):
     :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env with a score (or a VecEnv of them).
     :param weighted_phi_objective: re-weight phi's objective by the scores too, as the paper's FoG
         objective does (a supremum over pi and phi of ``f(s') (phi(s') - phi(s))^T z``). ``False``
-        trains phi on METRA's unweighted objective and only the policy sees f (an ablation; the
-        variant sb3_fog ran before 2026-12-16).
+        trains phi on METRA's unweighted objective and only the policy sees f (an ablation; an
+        earlier default: CHANGELOG.md).
     Every other parameter (keyword or positional after ``env``) and every default is
     :class:`sb3_fog.METRA`'s. The re-weighting itself is :class:`ScoreGuidance`'s, which other methods
     of the family share (:class:`sb3_fog.GuidedDIAYN`).

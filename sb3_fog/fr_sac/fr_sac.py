@@ -23,9 +23,7 @@ class FRSAC(SAC):
     1024, tanh actor; on pixels METRA's CNN in every network, ``"CnnPolicy"``), Adam 1e-4, batch
     256, alpha from 0.01 with target entropy -dim(A)/2, epochs of 8 trajectories then 50 gradient
     steps (pixels: pass METRA's 200), training from 10,000 transitions collected with the initial
-    policy, and the last step of each trajectory stored as terminal. Before issue 34 FR-SAC took
-    SB3's schedule (one gradient step per env step, 8x FoG's on pixels), SB3's NatureCNN, uniform
-    random warm-up actions and bootstrapping through time limits; the committed FR-SAC results ran so.
+    policy, and the last step of each trajectory stored as terminal (earlier defaults: CHANGELOG.md).
 
     Example::
 
