@@ -144,7 +144,7 @@ def test_guided_dads_needs_a_score_and_inputs_are_checked():
     with pytest.raises(ValueError, match="no '?score"):  # refused at construction or at the first stored step
         tiny_fog(point_env(unit_length=False), algorithm=GuidedDADS).learn(200)
     batched = VecStateScoring(DummyVecEnv([lambda: point_env(unit_length=False)]), point_north())
-    tiny_fog(batched, algorithm=GuidedDADS)  # scored per batch of envs (the CLI's LLM scores): no error
+    tiny_fog(batched, algorithm=GuidedDADS).learn(200)  # scored per batch of envs (the CLI's LLM scores): no error
     with pytest.raises(TypeError, match="FoGWrapper"):
         DADS("MlpPolicy", gym.make("sb3_fog/PointNav-v0"))
     with pytest.raises(ValueError, match="flat states"):

@@ -29,7 +29,7 @@ from stable_baselines3.common.utils import update_learning_rate
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_fog.dads.dads import require_score, sample_skills
+from sb3_fog.dads.dads import sample_skills
 from sb3_fog.fog.fog import ScoreGuidance
 from sb3_fog.metra.metra import METRA, Samples, frozen, polyak_update_all
 from sb3_fog.metra.policies import MetraPolicy
@@ -336,10 +336,7 @@ class GuidedCSF(ScoreGuidance, CSF):
       leaves METRA's constraint unweighted.
 
     :param weighted_phi_objective: re-weight phi's inner-product term by f(s') too; ``False``: only the reward sees f.
-    Every other parameter and default is :class:`CSF`'s. The env needs a score (``FoGWrapper(..., score=...)``).
+    Every other parameter and default is :class:`CSF`'s. The env needs a score (``FoGWrapper(..., score=...)``):
+    :class:`~sb3_fog.fog.fog.ScoreGuidance` refuses steps without one.
     """
-
-    def __init__(self, policy: Any, env: Any, *args: Any, **kwargs: Any) -> None:
-        super().__init__(policy, env, *args, **kwargs)
-        require_score(self)
 

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.vec_env import unwrap_vec_wrapper
 from torch import nn
 from torch.nn import functional as F
 
@@ -38,7 +37,6 @@ from sb3_fog.metra.metra import METRA, Samples
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi, PhiLosses, build_mlp
 from sb3_fog.skills import DiscreteSkills, GaussianSkills, SkillSpace
-from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
 LOG_2PI = math.log(2 * math.pi)
 
@@ -57,23 +55,6 @@ def sample_skills(skill_space: SkillSpace, n: int, device: th.device | str = "cp
     if isinstance(skill_space, GaussianSkills):
         return gaussian
     return gaussian / gaussian.norm(dim=-1, keepdim=True).clamp(min=1e-12)
-
-
-def require_score(model: METRA) -> None:
-    """Refuse to build a guided method on envs without a score: it would train the unguided one unseen."""
-    if model.env is None or unwrap_vec_wrapper(model.env, VecStateScoring) is not None:  # scored per batch of envs
-        return
-    try:
-        scores = model.env.get_attr("score")
-    except AttributeError:  # not FoGWrappers: the scores arrive in the steps' infos, if at all
-        return
-    if all(score is None for score in scores):
-        name = type(model).__name__
-        raise ValueError(
-            f"{name} multiplies its method's reward by the score f(s') of the reached state, and the env has "
-            f"no score: wrap it as FoGWrapper(env, skill_dim=..., score=...) (e.g. sb3_fog.scores.point_north()), "
-            f"or train the unguided {name.removeprefix('Guided')}"
-        )
 
 
 def _normalise(values: th.Tensor, norm: nn.BatchNorm1d, training: bool) -> th.Tensor:
@@ -300,12 +281,9 @@ class GuidedDADS(ScoreGuidance, DADS):
       those of every sampled transition.
 
     :param weighted_phi_objective: re-weight the dynamics' likelihood by f(s') too; ``False``: only the reward sees f.
-    Every other parameter and default is :class:`DADS`'s. The env needs a score (``FoGWrapper(..., score=...)``).
+    Every other parameter and default is :class:`DADS`'s. The env needs a score (``FoGWrapper(..., score=...)``):
+    :class:`~sb3_fog.fog.fog.ScoreGuidance` refuses steps without one.
     """
-
-    def __init__(self, policy: Any, env: Any, *args: Any, **kwargs: Any) -> None:
-        super().__init__(policy, env, *args, **kwargs)
-        require_score(self)
 
     def phi_objective_weights(self, batch: Samples) -> th.Tensor | None:
         """f(s') (with ``weighted_phi_objective``) times DADS's :meth:`~DADS.non_terminal_weights`."""
