@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.csf import CSF, GuidedCSF
+from sb3_fog.dads import DADS, GuidedDADS
 from sb3_fog.diayn import DIAYN, GuidedDIAYN
 from sb3_fog.dodont import DoDont
 from sb3_fog.envs.layout import StateLayout
@@ -91,6 +93,16 @@ METHODS: dict[str, MethodSpec] = _by_name(
     MethodSpec(
         "guided_diayn", GuidedDIAYN,
         needs_score="guided DIAYN multiplies DIAYN's reward by the score f(s') (e.g. point_north)",
+    ),
+    MethodSpec("dads", DADS),
+    MethodSpec(
+        "guided_dads", GuidedDADS,
+        needs_score="guided DADS multiplies DADS's reward by the score f(s') (e.g. point_north)",
+    ),
+    MethodSpec("csf", CSF),
+    MethodSpec(
+        "guided_csf", GuidedCSF,
+        needs_score="guided CSF multiplies CSF's reward by the score f(s') (e.g. point_north)",
     ),
     MethodSpec(
         "dodont", DoDont,

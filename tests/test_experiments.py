@@ -328,7 +328,9 @@ def test_every_config_and_sweep_validates(capsys, tmp_path, monkeypatch):
         save_instruction_network(InstructionNetwork((64, 64), hidden=8), tmp_path / "runs" / "dodont" / name)
     assert main(["validate", *map(str, ALL_CONFIGS)]) == 0
     out = capsys.readouterr().out
-    assert out.count("ok ") >= 2 * len(ALL_CONFIGS) - 1  # each file with its cpu and paper profiles (tiny: none)
+    # each file with its cpu and paper profiles, once for a file without profiles (tiny, the point learning checks)
+    without_profiles = [config for config in ALL_CONFIGS if "\nprofiles:" not in config.read_text()]
+    assert out.count("ok ") >= 2 * len(ALL_CONFIGS) - len(without_profiles)
     (tmp_path / "runs" / "dodont" / "instruction.pt").unlink()
     with pytest.raises(SystemExit):
         main(["validate", str(CONFIGS / "sweeps" / "halfcheetah_dodont.yaml")])
@@ -393,7 +395,7 @@ def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
 
 
 def test_methods_that_need_a_score_say_so():
-    for method in ("fog", "metra_plus", "guided_lsd", "guided_diayn", "fr_sac", "dodont", "dodont_plus"):
+    for method in ("fog", "metra_plus", "guided_lsd", "guided_diayn", "guided_dads", "guided_csf", "fr_sac", "dodont", "dodont_plus"):
         with pytest.raises(ConfigError, match="is missing") as error:
             load_config(TINY, overrides=[f"method={method}", "score=null"])
         assert error.value.key == "score"

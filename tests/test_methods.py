@@ -12,7 +12,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from sb3_fog import DIAYN, FRSAC, METRA, DoDont, FoG, FoGWrapper, GuidedDIAYN, GuidedLSD
+from sb3_fog import DIAYN, FRSAC, METRA, DoDont, FoG, FoGWrapper, GuidedCSF, GuidedDADS, GuidedDIAYN, GuidedLSD
 from sb3_fog.experiments import ConfigError, load_config, train
 from sb3_fog.experiments.validation import managed_wrapper_args
 from sb3_fog.registry import METHODS, MethodSpec, method_names, method_of_class, method_spec
@@ -37,7 +37,7 @@ def test_every_record_is_consistent():
         assert spec.saved_class == spec.algorithm.__name__ and spec.algorithm.policy_aliases
         if not spec.learns_skills:  # rewarded with the score: it cannot go without one
             assert spec.needs_score
-    guided = {"fog", "metra_plus", "guided_lsd", "guided_diayn", "dodont", "dodont_plus", "fr_sac"}
+    guided = {"fog", "metra_plus", "guided_lsd", "guided_diayn", "guided_dads", "guided_csf", "dodont", "dodont_plus", "fr_sac"}
     assert {name for name, spec in METHODS.items() if spec.needs_score} == guided
     assert method_of_class("FoG").name == "fog" and method_of_class("DoDont").name == "dodont"  # the first record
     assert method_of_class("NotAClass") is None
@@ -53,7 +53,7 @@ def test_an_unknown_method_name_is_refused_with_the_known_ones(name):
 @pytest.mark.parametrize(("overrides", "key", "message"), [
     (["method=fog", "score=null"], "score", "is missing: FoG multiplies METRA's reward .*method: metra"),
     (["method=guided_diayn", "score=null"], "score", "is missing: guided DIAYN"),
-    (["method=nope"], "method", "unknown method 'nope'; choose one of diayn, dodont, dodont_plus, fog"),
+    (["method=nope"], "method", "unknown method 'nope'; choose one of csf, dads, diayn, dodont, dodont_plus, fog"),
     (["method=sac"], "method", "unknown method 'sac'"),  # a loader name, not a config method
     (["method=FoG"], "method", "unknown method 'FoG'"),
     (["env.wrapper_kwargs={score: null}"], "env.wrapper_kwargs.score", "top-level key 'score'"),
@@ -92,7 +92,9 @@ def test_a_method_is_added_by_one_record(tmp_path, monkeypatch):
 
 
 # --------------------------------------------------------------------------- guided methods need scores
-@pytest.mark.parametrize(("algorithm", "unguided"), [(FoG, "METRA"), (GuidedDIAYN, "DIAYN"), (GuidedLSD, "LSD"), (DoDont, "METRA")])
+@pytest.mark.parametrize(("algorithm", "unguided"), [
+    (FoG, "METRA"), (GuidedDIAYN, "DIAYN"), (GuidedLSD, "LSD"), (GuidedDADS, "DADS"), (GuidedCSF, "CSF"), (DoDont, "METRA"),
+])
 def test_a_guided_method_refuses_an_env_without_scores_naming_both_fixes(algorithm, unguided):
     model = tiny_fog(point(), algorithm=algorithm, learning_starts=2)
     with pytest.raises(ValueError, match=rf"env 0's step info has no 'score': .*FoGWrapper\(env, score=...\).*train {unguided}"):
