@@ -7,6 +7,8 @@ env, 2 x 32 networks, 3 epochs; DoDont on HalfCheetah frames with a seeded untra
 network), so the config layer, the builders and SB3's save are in the hash too; the stock paths are
 the README's two blocks (SAC on one ``FoGWrapper`` env training its own phi, and SAC on two envs with
 ``PhiTrainingCallback``). Fused Adam is off (``fused: False``), which rounds alike on every checkout.
+DADS and CSF came after ``results/method_hashes_before_redesign.jsonl`` (9212b3c) was taken: their
+lines have no counterpart there.
 
     python benchmarks/method_hashes.py > before.jsonl      # then, after the change:
     python benchmarks/method_hashes.py | diff before.jsonl -
@@ -32,7 +34,8 @@ import torch as th  # noqa: E402
 import sb3_fog  # noqa: E402
 
 REPOSITORY = Path(__file__).resolve().parent.parent
-CONFIG_METHODS = ("fog", "metra", "metra_plus", "lsd", "guided_lsd", "diayn", "guided_diayn", "dodont", "fr_sac")
+CONFIG_METHODS = ("fog", "metra", "metra_plus", "lsd", "guided_lsd", "diayn", "guided_diayn", "dodont", "fr_sac",
+                  "dads", "guided_dads", "csf", "guided_csf")
 
 
 def tensors_digest(tensors: dict[str, Any]) -> str:

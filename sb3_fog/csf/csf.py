@@ -31,7 +31,7 @@ from torch.nn import functional as F
 
 from sb3_fog.dads.dads import sample_skills
 from sb3_fog.fog.fog import ScoreGuidance
-from sb3_fog.metra.metra import METRA, Samples, frozen, polyak_update_all
+from sb3_fog.metra.metra import METRA, Samples
 from sb3_fog.metra.policies import MetraPolicy
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi, PhiLosses
@@ -251,77 +251,29 @@ class CSF(METRA):
         """``min_i psi_i^T z``, shape ``(B, 1)``."""
         return th.stack([(psi * skills).sum(dim=-1) for psi in psis], dim=-1).min(dim=-1, keepdim=True)[0]
 
-    def train(self, gradient_steps: int, batch_size: int = 256) -> None:
-        self.policy.set_training_mode(True)
-        optimizers = [self.actor.optimizer, self.critic.optimizer]
-        if self.ent_coef_optimizer is not None:
-            optimizers.append(self.ent_coef_optimizer)
-        self._update_learning_rate(optimizers)
-        phi_rate, _ = self._phi_learning_rates(self._current_progress_remaining)
+    # METRA.train's steps, with CSF's phi (no lambda), critic and actor value
+    def _update_phi_learning_rates(self) -> None:
+        phi_rate, _ = self._phi_learning_rates(self._current_progress_remaining)  # no dual: lambda never steps
         update_learning_rate(self.phi.optimizer, phi_rate)
         self.logger.record("train/phi_learning_rate", phi_rate)
-        logs: dict[str, list[th.Tensor]] = {}
 
-        for gradient_step in range(gradient_steps):
-            # 1. minibatch
-            batch: Samples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore
-            states, skills = self.split_observations(batch.observations)
-            next_states, _ = self.split_observations(batch.next_observations)
+    def critic_loss(self, batch: Samples, ent_coef: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """The successor-feature step's loss (``_update_loss_sf_td``): psi <- f(s') (phi(s') - phi(s)) +
+        gamma psi_target(s', a'), psi_target the target network with the smaller psi^T z, no entropy term,
+        MSE without SAC's factor 1/2.
 
-            # 2. phi step on the contrastive objective (_update_loss_te with log_sum_exp; no lambda step)
-            phi_weights = self.phi_objective_weights(batch)
-            phi_stats = self.phi.update(
-                states, next_states, self.skill_space.reward_vector(skills), weights=phi_weights, as_tensors=True
-            )
-            ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
+        :return: the loss, the rewards ``psi``'s features value, ``f(s') (phi(s') - phi(s))^T z`` ``(B, 1)``,
+            and the scores used ``(B,)``.
+        """
+        target_psi, features, scores = self.successor_feature_target(batch)
+        current_psis = self.critic(batch.observations, batch.actions)
+        loss = sum(F.mse_loss(psi, target_psi) for psi in current_psis)
+        _, skills = self.split_observations(batch.observations)
+        return loss, (features * skills).sum(dim=-1, keepdim=True), scores  # type: ignore[return-value]
 
-            # 3. successor-feature step (_update_loss_sf_td): psi <- f(s') (phi(s') - phi(s)) + gamma psi_target(s', a'),
-            # psi_target the target network with the smaller psi^T z, no entropy term
-            target_psi, features, scores = self.successor_feature_target(batch)
-            current_psis = self.critic(batch.observations, batch.actions)
-            critic_loss = sum(F.mse_loss(psi, target_psi) for psi in current_psis)
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()  # type: ignore[union-attr]
-            self.critic.optimizer.step()
-
-            # 4. actor step on Q = min_i psi_i(s, a, z)^T z (critic weights need no gradient here)
-            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
-            log_prob = log_prob.reshape(-1, 1)
-            with frozen(self._critic_parameters):
-                q_pi = self.q_values(self.critic(batch.observations, actions_pi), skills)
-            actor_loss = (ent_coef * log_prob - q_pi).mean()
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward()
-            self.actor.optimizer.step()
-
-            # 5. entropy coefficient step
-            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-                ent_coef_loss = -(self.log_ent_coef * (log_prob.detach() + self.target_entropy)).mean()
-                self.ent_coef_optimizer.zero_grad()
-                ent_coef_loss.backward()
-                self.ent_coef_optimizer.step()
-                logs.setdefault("ent_coef_loss", []).append(ent_coef_loss.detach())
-
-            # 6. target critics (the code updates them right after the psi step; the actor does not read them)
-            if gradient_step % self.target_update_interval == 0:
-                polyak_update_all(list(self.critic.parameters()), list(self.critic_target.parameters()), self.tau)
-                polyak_update_all(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-
-            step_logs = {
-                "actor_loss": actor_loss.detach(),
-                "critic_loss": critic_loss.detach(),  # type: ignore[union-attr]
-                "ent_coef": ent_coef.detach(),
-                "reward": (features * skills).sum(dim=-1).mean(),
-                "score": scores.detach().mean(),
-                **phi_stats,
-            }
-            for key, value in step_logs.items():
-                logs.setdefault(key, []).append(value)
-
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        for key, values in logs.items():
-            self.logger.record(f"train/{key}", float(th.stack(values).double().mean()))
+    def actor_q_value(self, observations: th.Tensor, actions: th.Tensor, skills: th.Tensor) -> th.Tensor:
+        """Q = min_i psi_i(s, a, z)^T z."""
+        return self.q_values(self.critic(observations, actions), skills)
 
 
 class GuidedCSF(ScoreGuidance, CSF):

@@ -437,18 +437,42 @@ class METRA(SAC):
         actor_parameters = {id(parameter) for parameter in self.actor.parameters()}
         return [parameter for parameter in self.critic.parameters() if id(parameter) not in actor_parameters]
 
+    def _update_phi_learning_rates(self) -> None:
+        """phi's and lambda's learning rates for this train() (not through ``_update_learning_rate``: it
+        would set them to the policy's)."""
+        phi_rate, dual_rate = self._phi_learning_rates(self._current_progress_remaining)
+        update_learning_rate(self.phi.optimizer, phi_rate)
+        update_learning_rate(self.phi.lambda_optimizer, dual_rate)
+        self.logger.record("train/phi_learning_rate", phi_rate)
+
+    def critic_loss(self, batch: Samples, ent_coef: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Steps 3-4 of :meth:`train`: the relabelled rewards and the twin-Q loss on SAC's soft Bellman target.
+
+        :return: the loss, the rewards ``(B, 1)`` and the scores used ``(B,)``.
+        """
+        rewards, scores = self.relabel_rewards(batch)
+        if self.use_sde:
+            self.actor.reset_noise()
+        with th.no_grad():
+            next_actions, next_log_prob = self.actor.action_log_prob(batch.next_observations)
+            next_q = th.min(th.cat(self.critic_target(batch.next_observations, next_actions), dim=1), dim=1, keepdim=True)[0]
+            target_q = rewards + (1 - batch.dones) * self.gamma * (next_q - ent_coef * next_log_prob.reshape(-1, 1))
+        current_q = self.critic(batch.observations, batch.actions)
+        loss = 0.5 * sum(F.mse_loss(q, target_q) for q in current_q)
+        return loss, rewards, scores  # type: ignore[return-value]
+
+    def actor_q_value(self, observations: th.Tensor, actions: th.Tensor, skills: th.Tensor) -> th.Tensor:
+        """The value the actor maximises in step 5: the smaller of the twin Qs, shape ``(B, 1)``."""
+        return th.min(th.cat(self.critic(observations, actions), dim=1), dim=1, keepdim=True)[0]
+
     def train(self, gradient_steps: int, batch_size: int = 256) -> None:
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
-        # Not through _update_learning_rate: it would set phi's and lambda's rates to the policy's.
-        phi_rate, dual_rate = self._phi_learning_rates(self._current_progress_remaining)
-        update_learning_rate(self.phi.optimizer, phi_rate)
-        update_learning_rate(self.phi.lambda_optimizer, dual_rate)
-        self.logger.record("train/phi_learning_rate", phi_rate)
-        logs: dict[str, list[float]] = {}
+        self._update_phi_learning_rates()
+        logs: dict[str, list[th.Tensor]] = {}
 
         for gradient_step in range(gradient_steps):
             # 1. minibatch
@@ -462,20 +486,10 @@ class METRA(SAC):
             phi_weights = self.phi_objective_weights(batch)
             phi_stats = self.phi.update(states, next_states, reward_skills, weights=phi_weights, as_tensors=True)
 
-            # 3. relabel with the updated phi: r = f(s') (phi(s') - phi(s))^T z (eqs. 5-6; METRA: f = 1)
-            rewards, scores = self.relabel_rewards(batch)
-
-            if self.use_sde:
-                self.actor.reset_noise()
+            # 3-4. relabel with the updated phi: r = f(s') (phi(s') - phi(s))^T z (eqs. 5-6; METRA: f = 1),
+            # then the twin-Q loss on the soft Bellman target
             ent_coef = th.exp(self.log_ent_coef.detach()) if self.log_ent_coef is not None else self.ent_coef_tensor
-
-            # 4. twin-Q step on the soft Bellman target
-            with th.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(batch.next_observations)
-                next_q = th.min(th.cat(self.critic_target(batch.next_observations, next_actions), dim=1), dim=1, keepdim=True)[0]
-                target_q = rewards + (1 - batch.dones) * self.gamma * (next_q - ent_coef * next_log_prob.reshape(-1, 1))
-            current_q = self.critic(batch.observations, batch.actions)
-            critic_loss = 0.5 * sum(F.mse_loss(q, target_q) for q in current_q)
+            critic_loss, rewards, scores = self.critic_loss(batch, ent_coef)
             self.critic.optimizer.zero_grad()
             critic_loss.backward()  # type: ignore[union-attr]
             self.critic.optimizer.step()
@@ -485,7 +499,7 @@ class METRA(SAC):
             actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
             log_prob = log_prob.reshape(-1, 1)
             with frozen(self._critic_parameters):
-                q_pi = th.min(th.cat(self.critic(batch.observations, actions_pi), dim=1), dim=1, keepdim=True)[0]
+                q_pi = self.actor_q_value(batch.observations, actions_pi, skills)
             actor_loss = (ent_coef * log_prob - q_pi).mean()
             self.actor.optimizer.zero_grad()
             actor_loss.backward()
