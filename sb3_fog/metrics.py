@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_fog.envs.layout import StateLayout
+
 Region = Callable[[np.ndarray], np.ndarray]
 
 
@@ -133,3 +135,28 @@ def kitchen_task_coverage(tasks_per_trajectory: Sequence[Iterable[str]]) -> int:
             )
         tasks.update(trajectory_tasks)
     return len(tasks)
+
+
+#: Regions of the plane as predicates on cell centres, and the highest position dim each one reads.
+REGIONS: dict[str, tuple[int, Region]] = {
+    "north": (1, lambda cells: cells[:, 1] > 0.0),
+    "south": (1, lambda cells: cells[:, 1] < 0.0),
+    "east": (0, lambda cells: cells[:, 0] > 0.0),
+    "west": (0, lambda cells: cells[:, 0] < 0.0),
+    # the pixel quadruped's pink-purple (hazardous) floor quadrant is x < 0, y < 0
+    "not_bottom_left": (1, lambda cells: ~((cells[:, 0] < 0.0) & (cells[:, 1] < 0.0))),
+}
+
+
+def named_region(name: str, layout: StateLayout) -> Region:
+    """The region ``name`` (north: y > 0, south: y < 0, east: x > 0, west: x < 0, not_bottom_left:
+    not both x < 0 and y < 0) for ``layout``.
+
+    :raises ValueError: for an unknown name, or north / south on 1-D positions (HalfCheetah).
+    """
+    if name not in REGIONS:
+        raise ValueError(f"unknown region {name!r}; choose one of {sorted(REGIONS)}")
+    dim, region = REGIONS[name]
+    if dim >= len(layout.position_dims):
+        raise ValueError(f"region {name!r} needs a y coordinate; this env's positions are 1-D (x only)")
+    return region

@@ -50,17 +50,16 @@ from sb3_fog.envs.statistics import StateStatistics, preset_statistics, state_no
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
 from sb3_fog.extras import MissingExtra, available
 from sb3_fog.fr_sac import FRSAC
+from sb3_fog.metrics import REGIONS, named_region
 from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.reevaluation import cpu_name
 from sb3_fog.registry import (
     METHODS,
     READY_SCORES,
-    REGIONS,
     MethodSpec,
     method_names,
     method_of_class,
     method_spec,
-    named_region,
 )
 from sb3_fog.skills import SkillSpace, make_skill_space
 from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of

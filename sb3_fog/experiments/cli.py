@@ -52,7 +52,8 @@ from sb3_fog.experiments.validation import budget_timesteps
 from sb3_fog.gallery import GalleryError
 from sb3_fog.gallery import add_arguments as add_gallery_arguments
 from sb3_fog.gallery import run_command as gallery_command
-from sb3_fog.registry import READY_SCORES, REGIONS
+from sb3_fog.metrics import REGIONS
+from sb3_fog.registry import READY_SCORES
 from sb3_fog.saved_models import main as evaluate_main
 
 EXIT_USAGE = 2

@@ -66,7 +66,8 @@ from sb3_fog.experiments.registry import (
     score_uses,
     signature_parameters,
 )
-from sb3_fog.registry import METHODS, method_names, named_region
+from sb3_fog.metrics import named_region
+from sb3_fog.registry import METHODS, method_names
 from sb3_fog.wrappers import FoGWrapper
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
