@@ -201,3 +201,54 @@ def evaluate_skills(
         mean_score=float(np.mean(np.concatenate([t.scores for t in trajectories]))),
         mean_episode_length=float(np.mean([len(t.scores) for t in trajectories])),
     )
+
+
+@dataclass
+class Demonstration:
+    """One recorded episode: its RGB frames and the env's score of each reached state."""
+
+    frames: np.ndarray  #: ``(T + 1, H, W, 3)`` uint8, the start included
+    scores: np.ndarray  #: ``(T,)``: the score of the state reached at each step (1 without a score)
+
+
+def record_demonstrations(
+    policy: Predictor | None,
+    env: gym.Env,
+    skills: np.ndarray,
+    seed: int = 0,
+    deterministic: bool = True,
+    frames_key: str = "state",
+    keep: str | None = None,
+    max_episodes: int | None = None,
+) -> list[Demonstration]:
+    """Roll out ``policy`` (e.g. a trained FoG model; ``None``: random actions) once per skill on a
+    FoGWrapper- or SkillEnv-wrapped env and return each episode's RGB frames ``(T + 1, H, W, 3)`` and scores.
+
+    DoDont (:class:`sb3_fog.DoDont`) learns from 4 "do" and 4 "don't" videos; record each set with the skills (or models) that
+    show it, or let the env's score pick them: with ``keep="desirable"`` only episodes whose every
+    reached state scores > 0.5 are kept (e.g. never flipped), with ``keep="undesirable"`` only those
+    with some state scoring <= 0.5; the kept episodes come most desirable (highest mean score) or
+    most undesirable (lowest) first, so the ``max_episodes`` returned show the behaviour most clearly
+    (a "don't" video that flips for its last few steps says little about flipping).
+
+    :param frames_key: the info entry holding the frames: ``"state"`` for pixel envs (their
+        observation), ``"frames"`` for :class:`sb3_fog.envs.pixel.StateWithFrames` (state policies).
+    :param keep: ``None`` (every episode), ``"desirable"`` or ``"undesirable"`` (needs a score in the env).
+    :param max_episodes: at most this many episodes are returned.
+    """
+    if keep not in (None, "desirable", "undesirable"):
+        raise ValueError(f"keep must be None, 'desirable' or 'undesirable', got {keep!r}")
+    if keep is not None and getattr(env, "score", None) is None:
+        raise ValueError("keep needs an env with a score: FoGWrapper(..., score=...) judges the episodes")
+    trajectories = rollout_skills(policy, env, skills, deterministic=deterministic, seed=seed, state_key=frames_key)
+    if keep is not None:
+        wanted = keep == "desirable"
+        trajectories = [t for t in trajectories if bool((t.scores > 0.5).all()) == wanted]
+        if not trajectories:
+            raise ValueError(f"none of the {len(skills)} episodes was {keep}: try more skills or another policy")
+        sign = -1.0 if wanted else 1.0  # a stable sort: ties keep the skills' order
+        trajectories = sorted(trajectories, key=lambda t: sign * float(np.mean(t.scores)))
+    trajectories = trajectories[:max_episodes]
+    if trajectories[0].states.ndim != 4:
+        raise ValueError(f"record_demonstrations needs frames: info[{frames_key!r}] must hold frames (H, W, 3k)")
+    return [Demonstration(t.states[..., -3:], np.asarray(t.scores, dtype=np.float32)) for t in trajectories]

@@ -13,11 +13,11 @@ from sb3_fog.dodont import (
     InstructionScore,
     frame_pairs,
     random_shift,
-    record_demonstrations,
     relabel_demonstrations,
     relabel_pairs,
     train_instruction_network,
 )
+from sb3_fog.evaluation import record_demonstrations
 from sb3_fog.scores import StateScore
 
 
@@ -101,7 +101,7 @@ def test_demonstrations_are_recorded_from_a_policy():
 
 
 def test_kept_demonstrations_show_the_behaviour_most_clearly_first(monkeypatch):
-    import sb3_fog.dodont.dodont as dodont_module
+    import sb3_fog.evaluation as evaluation_module
     from sb3_fog.evaluation import SkillTrajectory
 
     # five episodes, undesirable in 0, 1, 2, 6 and 4 of their 8 steps (episode 3: never)
@@ -110,7 +110,7 @@ def test_kept_demonstrations_show_the_behaviour_most_clearly_first(monkeypatch):
         SkillTrajectory(np.zeros(2), np.full((9, 8, 8, 3), i, np.uint8), np.array([0.0] * n + [1.0] * (8 - n)), np.zeros(8))
         for i, n in enumerate(flipped_steps)
     ]
-    monkeypatch.setattr(dodont_module, "rollout_skills", lambda *args, **kwargs: list(trajectories))
+    monkeypatch.setattr(evaluation_module, "rollout_skills", lambda *args, **kwargs: list(trajectories))
     env = FoGWrapper(MovingSquare(episode_length=5), skill_dim=2, score=StateScore(lambda s: np.ones(len(s))))
     skills = np.zeros((5, 2))
 

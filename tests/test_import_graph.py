@@ -42,13 +42,20 @@ def module_level_imports(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
     return found
 
 
-def import_graph() -> dict[str, set[str]]:
+def every_import(tree: ast.Module) -> list[ast.Import | ast.ImportFrom]:
+    """Every import of a file, inside functions and under TYPE_CHECKING too: what the layers are judged by."""
+    return [node for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))]
+
+
+def import_graph(anywhere: bool = False) -> dict[str, set[str]]:
+    """Module -> the sb3_fog modules it imports: at import time, or (``anywhere``) anywhere in its file."""
     paths = {module_name(path): path for path in PACKAGE.rglob("*.py")}
     graph: dict[str, set[str]] = {}
+    imports_of = every_import if anywhere else module_level_imports
     for name, path in paths.items():
         package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
         targets: set[str] = set()
-        for node in module_level_imports(ast.parse(path.read_text())):
+        for node in imports_of(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 candidates = [alias.name for alias in node.names]
             else:
@@ -109,6 +116,62 @@ def test_the_cycle_finder_finds_cycles():
 def test_no_import_cycle_among_the_modules():
     cycle = find_cycle(import_graph())
     assert cycle is None, " -> ".join(cycle)
+
+
+# --- the layers (docs/architecture.md): core <- evaluation <- applications; llm beside evaluation -------
+#: Top-level parts of sb3_fog outside the core, by layer; a module of a package belongs to its package's
+#: layer, but for the command lines inside method packages (applications).
+EVALUATION = ("evaluation", "metrics", "plotting", "video", "callbacks", "diagnostics", "reevaluation")
+APPLICATIONS = ("demo", "gallery", "saved_models", "notebook", "downstream", "cli_errors", "experiments", "judge", "__main__")
+APPLICATION_MODULES = ("sb3_fog.dodont.__main__",)
+#: What each layer may import. The package itself (``sb3_fog``: the public names of every layer) is
+#: imported only by applications.
+MAY_IMPORT = {
+    "core": {"core"},
+    "llm": {"core", "llm"},
+    "evaluation": {"core", "evaluation"},
+    "applications": {"core", "llm", "evaluation", "applications", "package"},
+    "package": {"core", "llm", "evaluation", "applications", "package"},
+}
+
+
+def layer_of(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "package"
+    if module in APPLICATION_MODULES or parts[1] in APPLICATIONS:
+        return "applications"
+    if parts[1] == "llm":
+        return "llm"
+    return "evaluation" if parts[1] in EVALUATION else "core"
+
+
+def test_every_named_part_exists():
+    graph = import_graph()
+    for part in (*EVALUATION, *APPLICATIONS):
+        assert f"sb3_fog.{part}" in graph, part
+    assert all(module in graph for module in APPLICATION_MODULES)
+
+
+def test_the_core_imports_neither_evaluation_applications_nor_llm():
+    graph = import_graph(anywhere=True)
+    broken = sorted(
+        f"{module} ({layer_of(module)}) imports {target} ({layer_of(target)})"
+        for module, targets in graph.items()
+        for target in targets
+        if layer_of(target) not in MAY_IMPORT[layer_of(module)]
+    )
+    assert not broken, "\n".join(broken)
+
+
+def test_the_layer_rule_sees_a_breach():
+    # the rule as the test applies it: a core module importing evaluation, an evaluation module importing
+    # an application, and the core importing the LLM package all break it
+    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.video", "sb3_fog.gallery"),
+                           ("sb3_fog.scores.library", "sb3_fog.llm.runner"), ("sb3_fog.phi", "sb3_fog")]:
+        assert layer_of(target) not in MAY_IMPORT[layer_of(module)], (module, target)
+    assert layer_of("sb3_fog.dodont.dodont") == "core" and layer_of("sb3_fog.dodont.__main__") == "applications"
+    assert every_import(ast.parse("def f():\n    import sb3_fog.gallery\n"))  # imports inside functions count
 
 
 # --- sb3_fog.envs: what a module imports, it imports when it is imported --------------------------

@@ -2,11 +2,9 @@
 
 from sb3_fog.dodont.dodont import (
     PAPER_LABEL_ACCURACY,
-    Demonstration,
     DoDont,
     Relabelled,
     judge_verdicts,
-    record_demonstrations,
     relabel_demonstrations,
     relabel_pairs,
 )
@@ -25,7 +23,6 @@ from sb3_fog.dodont.instruction import (
 
 __all__ = [
     "PAPER_LABEL_ACCURACY",
-    "Demonstration",
     "DoDont",
     "InstructionNetwork",
     "InstructionScore",
@@ -37,7 +34,6 @@ __all__ = [
     "make_instruction_score",
     "pair_accuracy",
     "random_shift",
-    "record_demonstrations",
     "relabel_demonstrations",
     "relabel_pairs",
     "save_instruction_network",

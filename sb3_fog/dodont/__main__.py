@@ -31,8 +31,9 @@ import gymnasium as gym
 import numpy as np
 
 from sb3_fog.cli_errors import reported_errors
-from sb3_fog.dodont.dodont import PAPER_LABEL_ACCURACY, judge_verdicts, record_demonstrations, relabel_pairs
+from sb3_fog.dodont.dodont import PAPER_LABEL_ACCURACY, judge_verdicts, relabel_pairs
 from sb3_fog.dodont.instruction import frame_pairs, pair_accuracy, save_instruction_network, train_instruction_network
+from sb3_fog.evaluation import record_demonstrations
 from sb3_fog.experiments.config import ScoreConfig
 from sb3_fog.experiments.registry import build_score
 
