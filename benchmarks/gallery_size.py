@@ -6,7 +6,7 @@ Issue 29, item 6: the 48-skill HalfCheetah page was 18.5 MB of animated GIFs (~2
 * **formats**: the first ``--skills`` skills are rendered as the gallery renders them (the frames are
   taken from the writer :func:`sb3_fog.video.record_skill_video` feeds), and the same frames are
   encoded as a GIF (``--format gif``), H.264 MP4 at several constant rate factors (the gallery's
-  default is :data:`sb3_fog.gallery.DEFAULT_CRF`), VP9 WebM and lossy animated WebP. Each file is
+  default is :data:`sb3_fog.experiments.gallery.DEFAULT_CRF`), VP9 WebM and lossy animated WebP. Each file is
   decoded back and compared with the rendered frames (PSNR over all pixels, RGB), so that the bytes
   are compared at a stated quality.
 * **pages**: the whole gallery (the run's 48 skills) with ``--format gif`` and with the default MP4:
@@ -35,7 +35,7 @@ from common import cpu_model
 from PIL import Image, ImageSequence
 
 import sb3_fog.video as video
-from sb3_fog.gallery import AnimationSettings, build_gallery
+from sb3_fog.experiments.gallery import AnimationSettings, build_gallery
 
 MP4_SETTINGS = ((17, "medium"), (20, "medium"), (23, "medium"), (26, "medium"), (20, "veryslow"), (23, "veryslow"),
                 (25, "veryslow"))

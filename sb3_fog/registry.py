@@ -111,7 +111,7 @@ METHODS: dict[str, MethodSpec] = _by_name(
     MethodSpec(
         "dodont_plus", DoDont,
         needs_score="DoDont+ multiplies METRA's reward by an instruction network trained on relabelled "
-        "demonstrations (score dodont_instruction; python -m sb3_fog.dodont train --relabel-...)",
+        "demonstrations (score dodont_instruction; sb3-fog dodont train --relabel-...)",
     ),
     MethodSpec("fr_sac", FRSAC, learns_skills=False, needs_score="FR-SAC is SAC rewarded with the score"),
     # stock SB3 SAC on a FoGWrapper (the README's PhiTrainingCallback setup): loaded, not configured

@@ -149,7 +149,7 @@ def test_relabelling_keeps_each_verdict_with_the_asked_accuracy():
 
 def test_dodont_plus_command_relabels_at_the_papers_accuracy_and_reports_it(tmp_path):
     from sb3_fog.dodont import load_instruction_network
-    from sb3_fog.dodont.__main__ import main
+    from sb3_fog.experiments.dodont_command import main
 
     # synthetic videos whose recorded verdicts are right: "do" squares move right, "don't" left
     for name, direction, ok in (("do", +1, 1.0), ("dont", -1, 0.0)):
@@ -198,7 +198,7 @@ def test_state_policy_with_a_frame_classifier_through_a_config(method, tmp_path)
 
 def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, capsys):
     from sb3_fog.dodont import load_instruction_network
-    from sb3_fog.dodont.__main__ import load_episodes, main
+    from sb3_fog.experiments.dodont_command import load_episodes, main
 
     for name, seed in (("do", 0), ("dont", 1)):
         main(["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--frames-key", "frames",
@@ -243,8 +243,8 @@ def test_record_feeds_an_old_model_the_preset_statistics_it_trained_on(tmp_path)
     # Files saved before models stored their statistics say so with --state-normalization preset.
     from conftest import every_state_desirable, tiny_fog
 
-    from sb3_fog.dodont.__main__ import load_episodes, main
     from sb3_fog.envs.statistics import StateStatistics
+    from sb3_fog.experiments.dodont_command import load_episodes, main
 
     env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
                      score=every_state_desirable())

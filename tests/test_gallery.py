@@ -16,8 +16,8 @@ import pytest
 from sb3_fog.evaluation import evaluate_skills, rollout_skills
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.cli import main
+from sb3_fog.experiments.gallery import AnimationSettings, GalleryError, evaluation_env, load_run_model, render_env_factory
 from sb3_fog.experiments.runner import load_run_config
-from sb3_fog.gallery import AnimationSettings, GalleryError, evaluation_env, load_run_model, render_env_factory
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 TINY = CONFIGS / "tiny_point.yaml"

@@ -119,11 +119,9 @@ def test_no_import_cycle_among_the_modules():
 
 
 # --- the layers (docs/architecture.md): core <- evaluation <- applications; llm beside evaluation -------
-#: Top-level parts of sb3_fog outside the core, by layer; a module of a package belongs to its package's
-#: layer, but for the command lines inside method packages (applications).
+#: Top-level parts of sb3_fog outside the core, by layer; a module of a package belongs to its package's layer.
 EVALUATION = ("evaluation", "metrics", "plotting", "video", "callbacks", "diagnostics", "reevaluation")
-APPLICATIONS = ("demo", "gallery", "saved_models", "notebook", "downstream", "cli_errors", "experiments", "judge", "__main__")
-APPLICATION_MODULES = ("sb3_fog.dodont.__main__",)
+APPLICATIONS = ("demo", "saved_models", "notebook", "downstream", "cli_errors", "experiments", "judge", "__main__")
 #: What each layer may import. The package itself (``sb3_fog``: the public names of every layer) is
 #: imported only by applications.
 MAY_IMPORT = {
@@ -139,7 +137,7 @@ def layer_of(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "package"
-    if module in APPLICATION_MODULES or parts[1] in APPLICATIONS:
+    if parts[1] in APPLICATIONS:
         return "applications"
     if parts[1] == "llm":
         return "llm"
@@ -150,7 +148,6 @@ def test_every_named_part_exists():
     graph = import_graph()
     for part in (*EVALUATION, *APPLICATIONS):
         assert f"sb3_fog.{part}" in graph, part
-    assert all(module in graph for module in APPLICATION_MODULES)
 
 
 def test_the_core_imports_neither_evaluation_applications_nor_llm():
@@ -164,14 +161,39 @@ def test_the_core_imports_neither_evaluation_applications_nor_llm():
     assert not broken, "\n".join(broken)
 
 
+def part_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The graph between sb3_fog's top-level parts (``sb3_fog.X``, package or module); the package
+    itself, which re-exports every part, is left out."""
+    def part(module: str) -> str | None:
+        parts = module.split(".")
+        return parts[1] if len(parts) > 1 else None
+
+    parts: dict[str, set[str]] = {}
+    for module, targets in graph.items():
+        if (source := part(module)) is None:
+            continue
+        parts.setdefault(source, set()).update(
+            target_part for target in targets if (target_part := part(target)) not in (None, source)
+        )
+    return parts
+
+
+def test_no_cycle_between_the_top_level_parts():
+    # imports inside functions count: a cycle hidden in a function is still a cycle
+    graph = part_graph(import_graph(anywhere=True))
+    assert "experiments" in graph["saved_models"] or "registry" in graph["saved_models"]  # it sees the parts
+    cycle = find_cycle(graph)
+    assert cycle is None, " -> ".join(cycle)
+
+
 def test_the_layer_rule_sees_a_breach():
     # the rule as the test applies it: a core module importing evaluation, an evaluation module importing
     # an application, and the core importing the LLM package all break it
-    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.video", "sb3_fog.gallery"),
+    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.video", "sb3_fog.experiments.gallery"),
                            ("sb3_fog.scores.library", "sb3_fog.llm.runner"), ("sb3_fog.phi", "sb3_fog")]:
         assert layer_of(target) not in MAY_IMPORT[layer_of(module)], (module, target)
-    assert layer_of("sb3_fog.dodont.dodont") == "core" and layer_of("sb3_fog.dodont.__main__") == "applications"
-    assert every_import(ast.parse("def f():\n    import sb3_fog.gallery\n"))  # imports inside functions count
+    assert layer_of("sb3_fog.dodont.dodont") == "core" and layer_of("sb3_fog.experiments.dodont_command") == "applications"
+    assert every_import(ast.parse("def f():\n    import sb3_fog.experiments.gallery\n"))  # imports inside functions count
 
 
 # --- sb3_fog.envs: what a module imports, it imports when it is imported --------------------------

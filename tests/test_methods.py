@@ -163,7 +163,7 @@ def test_a_file_without_a_recorded_class_is_sniffed_or_told(saved, tmp_path):
 
 
 def test_the_gallery_loads_a_run_model_as_its_configs_method(saved, tmp_path):
-    from sb3_fog.gallery import GalleryError, load_run_model
+    from sb3_fog.experiments.gallery import GalleryError, load_run_model
 
     old_fr_sac = forged(saved / "fr_sac.zip", tmp_path / "old_fr_sac.zip", {"algorithm_name": None})
     assert type(load_run_model(old_fr_sac, load_config(TINY, overrides=["method=fr_sac", "algo_kwargs={device: cpu}"]))) is FRSAC

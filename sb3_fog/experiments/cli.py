@@ -26,7 +26,7 @@ where ``report`` gives the same table and curves. ``eval``, given a model inside
 reads ``--env`` (and the episode length, score, region and algorithm where that
 command knows them) from the run's ``config.yaml`` unless they are given, importing the env's module
 and registering its layout (:func:`~sb3_fog.experiments.env_section.prepare_env`). ``gallery`` writes one
-self-contained HTML page of a run's skills (:mod:`sb3_fog.gallery`).
+self-contained HTML page of a run's skills (:mod:`sb3_fog.experiments.gallery`).
 """
 
 from __future__ import annotations
@@ -43,15 +43,15 @@ from sb3_fog.experiments.checkpoints import CheckpointError
 from sb3_fog.experiments.config import ConfigError, load_yaml
 from sb3_fog.experiments.env_section import prepare_env, registered_id
 from sb3_fog.experiments.export import ExportError, export_results
+from sb3_fog.experiments.gallery import GalleryError
+from sb3_fog.experiments.gallery import add_arguments as add_gallery_arguments
+from sb3_fog.experiments.gallery import run_command as gallery_command
 from sb3_fog.experiments.loading import config_from_dict, load_config
 from sb3_fog.experiments.locking import RunLockedError
 from sb3_fog.experiments.report import ReportError, write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps
-from sb3_fog.gallery import GalleryError
-from sb3_fog.gallery import add_arguments as add_gallery_arguments
-from sb3_fog.gallery import run_command as gallery_command
 from sb3_fog.metrics import REGIONS
 from sb3_fog.registry import READY_SCORES
 from sb3_fog.saved_models import main as evaluate_main
@@ -64,7 +64,7 @@ EXIT_FAILED_RUNS = 1
 ROUTED: dict[str, tuple[str, str]] = {
     "demo": ("sb3_fog.demo", "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)"),
     "llm-score": ("sb3_fog.llm.__main__", "an LLM-written state score: generate it, check a saved one, print the prompt"),
-    "dodont": ("sb3_fog.dodont.__main__", "DoDont: record do / don't demonstrations, train the instruction network"),
+    "dodont": ("sb3_fog.experiments.dodont_command", "DoDont: record do / don't demonstrations, train the instruction network"),
     "judge": ("sb3_fog.judge.__main__", "the human-judge kit: export, serve and tally a questionnaire"),
 }
 

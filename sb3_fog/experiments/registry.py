@@ -226,7 +226,7 @@ SCORES: dict[str, ScoreEntry] = {
     **{name: ScoreEntry(factory, factory) for name, factory in READY_SCORES.items()},
     # METRA+'s hand-written reward on HalfCheetah, r_run - r_flip clipped to [0, 1] (rescaled: true, the old one)
     "halfcheetah_run_minus_flip": ScoreEntry(halfcheetah_run_minus_flip, halfcheetah_run_minus_flip),
-    # DoDont's frozen instruction network, from python -m sb3_fog.dodont train
+    # DoDont's frozen instruction network, from sb3-fog dodont train
     "dodont_instruction": ScoreEntry(make_instruction_score, make_instruction_score, _check_path),
     # the CPU stand-in for CLIP on the pixel cheetah's floor colours (sb3_fog/scores/floor_colour.py)
     "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor, _check_mode),

@@ -2,7 +2,7 @@
 
 Record "do" and "don't" videos from saved models (or random actions), then train the instruction
 network on them; the saved ``.pt`` is what a config's ``dodont_instruction`` score loads
-(``python -m sb3_fog.dodont`` is the same command)::
+::
 
     sb3-fog dodont record --model runs/fog/model.zip --env sb3_fog/HalfCheetahFrames-v0 \\
         --frames-key frames --episodes 4 --keep desirable --keep-score halfcheetah_not_flipped --out demos/do.npz
@@ -202,4 +202,4 @@ def main(argv: Sequence[str] | None = None, prog: str = "sb3-fog dodont") -> Non
 
 
 if __name__ == "__main__":
-    main(prog="python -m sb3_fog.dodont")
+    main(prog="python -m sb3_fog.experiments.dodont_command")

@@ -7,7 +7,7 @@ Usage::
 
 or from Python::
 
-    from sb3_fog.gallery import build_gallery
+    from sb3_fog.experiments.gallery import build_gallery
     result = build_gallery("runs/tiny/model.zip", "gallery/", n_skills=8)
     print(result.path, result.size_bytes)
 
