@@ -14,7 +14,6 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_fog import DIAYN, FRSAC, METRA, DoDont, FoG, FoGWrapper, GuidedCSF, GuidedDADS, GuidedDIAYN, GuidedLSD
 from sb3_fog.experiments import ConfigError, load_config, train
-from sb3_fog.experiments.validation import managed_wrapper_args
 from sb3_fog.registry import METHODS, MethodSpec, method_names, method_of_class, method_spec
 from sb3_fog.saved_models import detect_algorithm, load_model, recorded_class
 from sb3_fog.scores import point_north
@@ -56,11 +55,10 @@ def test_an_unknown_method_name_is_refused_with_the_known_ones(name):
     (["method=nope"], "method", "unknown method 'nope'; choose one of csf, dads, diayn, dodont, dodont_plus, fog"),
     (["method=sac"], "method", "unknown method 'sac'"),  # a loader name, not a config method
     (["method=FoG"], "method", "unknown method 'FoG'"),
-    (["env.wrapper_kwargs={score: null}"], "env.wrapper_kwargs.score", "top-level key 'score'"),
-    (["env.wrapper_kwargs={skill_dim: 3}"], "env.wrapper_kwargs.skill_dim", "use 'env.skill_dim'"),
-    (["env.wrapper_kwargs={phi: null}"], "env.wrapper_kwargs.phi", "built by the runner"),
     (["method=fr_sac", "env.vec_scoring=true"], "env.vec_scoring", "cannot be used with fr_sac"),
-    (["method=fr_sac", "env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "ScoreReward, not FoGWrapper"),
+    (["env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty: every method trains on a SkillEnv"),
+    (["env.wrapper_kwargs={skill_dim: 3}"], "env.wrapper_kwargs", "must be empty"),
+    (["method=fr_sac", "env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty"),
 ])
 def test_configs_are_checked_against_the_methods_record(overrides, key, message):
     with pytest.raises(ConfigError, match=message) as error:
@@ -68,11 +66,8 @@ def test_configs_are_checked_against_the_methods_record(overrides, key, message)
     assert error.value.key == key
 
 
-def test_the_env_section_manages_exactly_the_wrapper_arguments_it_has_keys_for():
-    managed = managed_wrapper_args()
-    own = {"skill_dim", "discrete", "unit_length", "score_every", "score_key", "state_normalization"}
-    assert set(managed) == own | {"env", "score", "skills", "phi"}
-    assert load_config(TINY, overrides=["env.wrapper_kwargs={train_phi: false}"]).env.wrapper_kwargs == {"train_phi": False}
+def test_older_config_files_with_an_empty_wrapper_kwargs_still_load():
+    assert load_config(TINY, overrides=["env.wrapper_kwargs={}"]).env.wrapper_kwargs == {}
 
 
 class OwnMETRA(METRA):

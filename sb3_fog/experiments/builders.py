@@ -19,7 +19,7 @@ from sb3_fog.metrics import Region, named_region
 from sb3_fog.registry import METHODS
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space
-from sb3_fog.wrappers import FoGWrapper, SkillEnv, SkillFreeObservation
+from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
 from sb3_fog.wrappers.score_reward import ScoreReward
 from sb3_fog.wrappers.vec_state_scoring import VecStateScoring
 
@@ -44,7 +44,7 @@ def _make_base(config: ExperimentConfig) -> gym.Env:
 
 
 def _statistics(config: ExperimentConfig) -> str | dict[str, Any] | None:
-    """``env.state_normalization`` as FoGWrapper takes it: ``preset``, ``{mean, std}`` or ``None``."""
+    """``env.state_normalization`` as SkillEnv takes it: ``preset``, ``{mean, std}`` or ``None``."""
     if computed_settings(config.env) is not None:
         raise ValueError(
             "env.state_normalization is 'computed': compute the statistics once first "
@@ -57,7 +57,7 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
     env = config.env
 
     def make() -> gym.Env:
-        return FoGWrapper(
+        return SkillEnv(
             _make_base(config),
             skill_dim=env.skill_dim,
             discrete=env.discrete,
@@ -66,16 +66,13 @@ def _skill_env_factory(config: ExperimentConfig, score: Score | None) -> Callabl
             score_every=env.score_every,
             score_key=env.score_key,
             state_normalization=_statistics(config),
-            # the methods relabel every reward with their own phi: no reward layer, no phi here (a SkillEnv
-            # inside a switched-off FoGWrapper, which takes the wrapper_kwargs validation checks against it)
-            **{"intrinsic_reward": False, **env.wrapper_kwargs},
-        )
+        )  # the methods relabel every reward with their own phi: no reward layer, no phi here
 
     return make
 
 
 def build_train_env(config: ExperimentConfig, score: Score | None, seed: int) -> VecEnv:
-    """The training VecEnv: ``n_envs`` FoGWrappers (FR-SAC: ScoreRewards), each in a Monitor.
+    """The training VecEnv: ``n_envs`` SkillEnvs (FR-SAC: ScoreRewards), each in a Monitor.
 
     With ``env.vec_scoring`` the score runs once per step on the states of all envs
     (:class:`sb3_fog.wrappers.VecStateScoring`) instead of inside each env; so does a score that

@@ -305,7 +305,7 @@ class EnvConfig:
     :param vec_env: ``dummy`` (one process) or ``subproc``.
     :param vec_scoring: score the states of all envs in one batch (:class:`sb3_fog.wrappers.VecStateScoring`),
         in the main process: the way to run CLIP with several envs.
-    :param wrapper_kwargs: other :class:`sb3_fog.FoGWrapper` arguments.
+    :param wrapper_kwargs: must be empty; kept so that the config files of older runs load.
     """
 
     id: str

@@ -53,8 +53,8 @@ def load_episodes(paths: str | Path | Sequence[str | Path], prefix: str = "episo
 
 
 def record(args: argparse.Namespace) -> dict:
-    from sb3_fog import FoGWrapper
     from sb3_fog.saved_models import load_model, model_state_statistics
+    from sb3_fog.wrappers import SkillEnv
 
     if (args.model is None) == (args.skill_dim is None):
         raise SystemExit("give --model (a saved skill model) or --skill-dim (random actions), not both")
@@ -69,14 +69,8 @@ def record(args: argparse.Namespace) -> dict:
         raise SystemExit(f"{args.model}: {error}") from error
     skills = model.skill_space if model is not None else None
     score = build_score(ScoreConfig(name=args.keep_score)) if args.keep_score else None
-    env = FoGWrapper(
-        gym.make(args.env),
-        skills=skills,
-        skill_dim=args.skill_dim or 2,
-        score=score,
-        state_normalization=statistics,
-        intrinsic_reward=False,
-    )
+    env = SkillEnv(gym.make(args.env), skills=skills, skill_dim=args.skill_dim or 2, score=score,
+                   state_normalization=statistics)
     candidates = args.candidates if args.keep else args.episodes
     chosen = env.skill_space.evaluation_skills(candidates, np.random.default_rng(args.seed))
     try:

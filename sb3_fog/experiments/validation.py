@@ -9,7 +9,6 @@ within bounds, devices torch knows, and a replay buffer and networks that fit th
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
 from typing import Any
@@ -64,35 +63,15 @@ from sb3_fog.experiments.registry import (
     Parameter,
     constructor_parameters,
     score_uses,
-    signature_parameters,
 )
 from sb3_fog.metrics import named_region
 from sb3_fog.registry import METHODS, method_names
-from sb3_fog.wrappers import FoGWrapper
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
 SAFE_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
 
 #: ``gym.make``'s own keyword arguments (besides the env's).
 _GYM_MAKE_ARGS = {name: Parameter(Any, False) for name in ("max_episode_steps", "disable_env_checker", "render_mode")}
-
-#: FoGWrapper arguments the runner builds itself, each with where a config sets it instead.
-_RUNNER_WRAPPER_ARGS: dict[str, str] = {
-    "env": "it is built by the runner from env.id and env.kwargs",
-    "score": "set it with the top-level key 'score'",
-    "skills": "it is built by the runner from env.skill_dim, env.discrete and env.unit_length",
-    "phi": "it is built by the runner (the method trains its own)",
-}
-
-
-def managed_wrapper_args() -> dict[str, str]:
-    """The FoGWrapper arguments ``env.wrapper_kwargs`` cannot give, each with where a config sets it:
-    every key of the env section that FoGWrapper takes too (``env.skill_dim``, ...), and what the
-    runner builds (:data:`_RUNNER_WRAPPER_ARGS`)."""
-    wrapper, _ = signature_parameters(FoGWrapper.__init__)
-    own = {field.name: f"use 'env.{field.name}'" for field in dataclasses.fields(EnvConfig) if field.name in wrapper}
-    return {**own, **_RUNNER_WRAPPER_ARGS}
-
 
 #: Numbers of the top level and of ``eval`` with their bounds: minimum, maximum and the maximum's reason.
 _SEED_RANGE = (0, SEED_LIMIT - 1, " (numpy takes 32-bit seeds)")  # nor a negative one
@@ -188,17 +167,12 @@ def _check_env(env: EnvConfig, method: str) -> None:
     if env.vec_env not in ("dummy", "subproc"):
         raise ConfigError("env.vec_env", f"must be 'dummy' or 'subproc', got {env.vec_env!r}")
     _check_env_kwargs(env)
-    if env.wrapper_kwargs and not learns_skills:
-        raise ConfigError("env.wrapper_kwargs", f"has no use with {method}: it trains on ScoreReward, not FoGWrapper")
-    managed = managed_wrapper_args()
-    parameters, _ = signature_parameters(FoGWrapper.__init__, skip=("self", *managed))
-    for name, value in env.wrapper_kwargs.items():
-        key = f"env.wrapper_kwargs.{name}"
-        if name in managed:
-            raise ConfigError(key, f"is set by the env section or the runner: {managed[name]}")
-        if name not in parameters:
-            raise unknown_key_error(key, name, parameters, what=" (not a FoGWrapper argument)")
-        check_value(key, value, parameters[name].annotation)
+    if env.wrapper_kwargs:  # the key stays so that the config files of older runs (all "{}") load
+        raise ConfigError(
+            "env.wrapper_kwargs",
+            "must be empty: every method trains on a SkillEnv built from the env section and relabels rewards with "
+            "its own phi (FoGWrapper's other arguments serve the stock-SAC path only)",
+        )
     _check_fits_observation(env)
 
 
