@@ -58,3 +58,38 @@ def test_registered_env_passes_gymnasiums_checks_and_evaluates_on_true_positions
 def test_bad_parameters_are_refused(kwargs):
     with pytest.raises(ValueError):
         PixelPointNavEnv(**kwargs)
+
+
+def test_the_floor_colours_the_halves_and_the_blob_is_blended_over_it():
+    from sb3_fog.envs import PIXEL_POINT_FLOOR_ID
+    from sb3_fog.envs.pixel.floors import ORANGE, TEAL
+
+    env = gym.make(PIXEL_POINT_FLOOR_ID)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert LAYOUTS[PIXEL_POINT_FLOOR_ID].state_key == "true_state"
+    frame, _ = env.reset(seed=0)
+    teal, orange = np.round(255 * np.asarray(TEAL)), np.round(255 * np.asarray(ORANGE))
+    assert np.array_equal(frame[0, 0], teal) and np.array_equal(frame[15, 0], teal)  # rows 0-15: y > 0
+    assert np.array_equal(frame[16, 0], orange) and np.array_equal(frame[31, 31], orange)
+    assert frame[16, 16].min() > 200  # the white blob at the origin, over the floor
+    for _ in range(20):
+        frame, *_ = env.step(np.array([0.0, -1.0], np.float32))
+    row, column = np.unravel_index(frame.min(axis=-1).argmax(), frame.shape[:2])
+    assert row > 16 and frame[row, column].min() > 200
+
+
+def test_a_black_floor_is_the_plain_env_pixel_for_pixel():
+    plain, floored = PixelPointNavEnv(), PixelPointNavEnv(floor=((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    a, _ = plain.reset(seed=3)
+    b, _ = floored.reset(seed=3)
+    assert np.array_equal(a, b)
+    for action in ([0.3, 0.7], [1.0, -1.0], [-0.2, 0.0]):
+        a, *_ = plain.step(np.array(action, np.float32))
+        b, *_ = floored.step(np.array(action, np.float32))
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("floor", [((1.0, 0.0, 0.0),), ((0.0, 0.0, 2.0), (0.0, 0.0, 0.0)), ((0.0, 0.0), (0.0, 0.0)), "red"])
+def test_bad_floors_are_refused(floor):
+    with pytest.raises(ValueError, match="floor must be two RGB colours"):
+        PixelPointNavEnv(floor=floor)

@@ -31,12 +31,14 @@ from sb3_fog.envs.pixel import (
     PIXEL_QUADRUPED_ID,
     register_pixel_envs,
 )
+from sb3_fog.envs.pixel.floors import ORANGE, TEAL
 from sb3_fog.envs.point import PixelPointNavEnv, PointNavEnv
 from sb3_fog.envs.records import (
     ANT_ID,
     ENV_RECORDS,
     HALFCHEETAH_ID,
     LAYOUTS,
+    PIXEL_POINT_FLOOR_ID,
     PIXEL_POINT_ID,
     POINT_ID,
     EnvRecord,
@@ -77,6 +79,14 @@ def register_envs() -> None:
     )
     gym.register(id=POINT_ID, entry_point="sb3_fog.envs.point:PointNavEnv", max_episode_steps=50)
     gym.register(id=PIXEL_POINT_ID, entry_point="sb3_fog.envs.point:PixelPointNavEnv", max_episode_steps=50)
+    # the same, on a floor whose colour marks the half: green-blue north, yellow-orange south (issue 31's
+    # pixel FoG check; the colours are the pixel cheetah's desirable and hazardous ones)
+    gym.register(
+        id=PIXEL_POINT_FLOOR_ID,
+        entry_point="sb3_fog.envs.point:PixelPointNavEnv",
+        max_episode_steps=50,
+        kwargs={"floor": (TEAL, ORANGE)},
+    )
 
 
 register_envs()
@@ -96,6 +106,7 @@ __all__ = [
     "PIXEL_KITCHEN_ID",
     "PIXEL_PUPPET_ID",
     "PIXEL_QUADRUPED_ID",
+    "PIXEL_POINT_FLOOR_ID",
     "PIXEL_POINT_ID",
     "POINT_ID",
     "PixelPointNavEnv",
@@ -108,4 +119,3 @@ __all__ = [
     "register_kitchen_envs",
     "register_pixel_envs",
 ]
-

@@ -8,6 +8,21 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+RGB = tuple[float, float, float]
+
+
+def _floor_image(size: int, floor: tuple[RGB, RGB]) -> np.ndarray:
+    """A ``size x size x 3`` float image in [0, 255]: the top half (north of y = 0) ``floor[0]``, the rest ``floor[1]``."""
+    try:
+        colours = np.asarray(floor, dtype=np.float32)
+    except (TypeError, ValueError):
+        colours = np.zeros(0)
+    if colours.shape != (2, 3) or not ((colours >= 0) & (colours <= 1)).all():
+        raise ValueError(f"floor must be two RGB colours in [0, 1] (north, south), got {floor!r}")
+    # row r's centre lies at y = extent * (1 - 2 (r + 0.5) / size): north for the first size / 2 rows
+    north = (np.arange(size) + 0.5 < size / 2)[:, None, None]
+    return np.where(north, colours[0], colours[1]) * np.ones((size, size, 3), np.float32) * 255.0
+
 
 class PointNavEnv(gym.Env):
     """A point on an open plane: the observation is its position ``[x, y]``.
@@ -76,14 +91,28 @@ class PixelPointNavEnv(PointNavEnv):
         >>> frame.shape, frame.dtype.name, info["true_state"].shape
         ((16, 16, 3), 'uint8', (2,))
 
+    With ``floor=(north, south)`` the plane is coloured, as the pixel MuJoCo envs' floors are: every
+    pixel whose centre lies north of ``y = 0`` shows the ``north`` colour, the others ``south``, and
+    the white blob is blended over it (``floor * (1 - w) + white * w``). The colour around the point
+    then says which half it is in, for a score that reads only the frame
+    (:func:`sb3_fog.scores.pixel_point_north_floor`). Registered so as ``sb3_fog/PixelPointFloor-v0``
+    (teal north, orange south).
+
     :param size: the frame's height and width in pixels.
     :param extent: half the side of the square the frame shows (a skill moves at most 50 per episode).
     :param blob_sigma: the blob's standard deviation in pixels.
+    :param floor: ``None`` (black) or the RGB colours (in [0, 1]) of the north and the south half.
     Other parameters are :class:`PointNavEnv`'s.
     """
 
     def __init__(
-        self, size: int = 32, extent: float = 25.0, blob_sigma: float = 1.0, max_step: float = 1.0, start_noise: float = 0.1
+        self,
+        size: int = 32,
+        extent: float = 25.0,
+        blob_sigma: float = 1.0,
+        max_step: float = 1.0,
+        start_noise: float = 0.1,
+        floor: tuple[RGB, RGB] | None = None,
     ) -> None:
         super().__init__(max_step=max_step, start_noise=start_noise)
         if size < 8 or extent <= 0 or blob_sigma <= 0:
@@ -91,6 +120,7 @@ class PixelPointNavEnv(PointNavEnv):
         self.size, self.extent, self.blob_sigma = int(size), float(extent), float(blob_sigma)
         self.observation_space = spaces.Box(0, 255, shape=(self.size, self.size, 3), dtype=np.uint8)
         self._pixel_centres = np.arange(self.size, dtype=np.float32) + 0.5
+        self.floor = None if floor is None else _floor_image(self.size, floor)
 
     def frame(self) -> np.ndarray:
         """The current frame: row 0 is the top (largest y)."""
@@ -99,8 +129,12 @@ class PixelPointNavEnv(PointNavEnv):
         row = (self.extent - self._position[1]) * scale
         across = np.exp(-0.5 * ((self._pixel_centres - column) / self.blob_sigma) ** 2)
         down = np.exp(-0.5 * ((self._pixel_centres - row) / self.blob_sigma) ** 2)
-        gray = np.round(255.0 * np.outer(down, across)).astype(np.uint8)
-        return np.repeat(gray[:, :, None], 3, axis=2)
+        blob = np.outer(down, across)
+        if self.floor is None:
+            gray = np.round(255.0 * blob).astype(np.uint8)
+            return np.repeat(gray[:, :, None], 3, axis=2)
+        blob = blob[:, :, None]
+        return np.round(self.floor * (1.0 - blob) + 255.0 * blob).astype(np.uint8)
 
     def _info(self) -> dict[str, Any]:
         return {**super()._info(), "true_state": self._position.copy()}

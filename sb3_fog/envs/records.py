@@ -36,6 +36,7 @@ HALFCHEETAH_ID = "sb3_fog/HalfCheetah-v0"
 ANT_ID = "sb3_fog/Ant-v0"
 POINT_ID = "sb3_fog/PointNav-v0"
 PIXEL_POINT_ID = "sb3_fog/PixelPointNav-v0"
+PIXEL_POINT_FLOOR_ID = "sb3_fog/PixelPointFloor-v0"
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ ENV_RECORDS: dict[str, EnvRecord] = {
     ANT_ID: EnvRecord(StateLayout(position_dims=(0, 1)), _ANT_STATISTICS),
     POINT_ID: EnvRecord(StateLayout(position_dims=(0, 1))),
     PIXEL_POINT_ID: EnvRecord(StateLayout(position_dims=(0, 1), state_key="true_state")),
+    PIXEL_POINT_FLOOR_ID: EnvRecord(StateLayout(position_dims=(0, 1), state_key="true_state")),
     **{env_id: EnvRecord(layout) for env_id, layout in PIXEL_LAYOUTS.items() if env_id != HALFCHEETAH_FRAMES_ID},
     # the observation is HalfCheetah's whole state (the frames ride in info): its statistics and coordinates
     HALFCHEETAH_FRAMES_ID: EnvRecord(PIXEL_LAYOUTS[HALFCHEETAH_FRAMES_ID], _HALFCHEETAH_STATISTICS, "half_cheetah"),

@@ -28,6 +28,7 @@ from sb3_fog.scores import (
     halfcheetah_run_minus_flip,
     pixel_cheetah_left_floor,
     pixel_cheetah_right_floor,
+    pixel_point_north_floor,
 )
 from sb3_fog.scores.clip import PRECISIONS
 from sb3_fog.scores.image_text import MODES, as_intentions
@@ -231,6 +232,8 @@ SCORES: dict[str, ScoreEntry] = {
     # the CPU stand-in for CLIP on the pixel cheetah's floor colours (sb3_fog/scores/floor_colour.py)
     "pixel_cheetah_left_floor": ScoreEntry(pixel_cheetah_left_floor, pixel_cheetah_left_floor, _check_mode),
     "pixel_cheetah_right_floor": ScoreEntry(pixel_cheetah_right_floor, pixel_cheetah_right_floor, _check_mode),
+    # the same stand-in on the point seen from above (sb3_fog/PixelPointFloor-v0): stay on the north half's floor
+    "pixel_point_north_floor": ScoreEntry(pixel_point_north_floor, pixel_point_north_floor, _check_mode),
     # model and tokenizer are Python objects, not config values
     "clip": ScoreEntry(make_clip_score, CLIPScore.__init__, _check_clip, skip=("self", "model", "tokenizer")),
     "llm_file": ScoreEntry(make_llm_file_score, make_llm_file_score, _check_llm_file),

@@ -2,7 +2,13 @@
 
 from sb3_fog.scores.base import Score, ScoreError, checked_scores
 from sb3_fog.scores.clip import CLIPScore, CLIPWeightsError, load_clip
-from sb3_fog.scores.floor_colour import FloorColourScore, pixel_cheetah_left_floor, pixel_cheetah_right_floor
+from sb3_fog.scores.floor_colour import (
+    FloorColourScore,
+    OverheadFloorColourScore,
+    pixel_cheetah_left_floor,
+    pixel_cheetah_right_floor,
+    pixel_point_north_floor,
+)
 from sb3_fog.scores.image_text import ImageTextScore, Intention, scores_from_similarities
 from sb3_fog.scores.library import (
     ReadyStateScore,
@@ -22,6 +28,7 @@ __all__ = [
     "ImageTextScore",
     "Intention",
     "NoisyScore",
+    "OverheadFloorColourScore",
     "ReadyStateScore",
     "Score",
     "ScoreError",
@@ -34,6 +41,7 @@ __all__ = [
     "load_clip",
     "pixel_cheetah_left_floor",
     "pixel_cheetah_right_floor",
+    "pixel_point_north_floor",
     "point_north",
     "scores_from_similarities",
 ]

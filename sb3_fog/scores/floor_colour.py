@@ -114,6 +114,98 @@ class FloorColourScore(Score):
         return scores.numpy().astype(np.float32)
 
 
+class OverheadFloorColourScore(FloorColourScore):
+    """:class:`FloorColourScore` for a camera that looks down on the whole plane: the floor colour
+    is read around the agent, wherever it is in the frame.
+
+    The agent is the whitest pixel (the largest of each pixel's smallest channel: white is bright in
+    every channel, a coloured floor is not); the floor colour is the mean over the pixels ``ring``
+    pixels away from it (the blob's own tail is nearly gone there, the floor shows). Within ``ring[1]``
+    pixels of a colour border the ring sees both colours and the score errs towards the nearer
+    half's colour, as a foundation model looking at the frame might. A frame in which no pixel is
+    whiter than ``min_whiteness`` shows no agent; a model cannot call such a state desirable, so it
+    scores as undesirable (``alpha`` in binary mode, 0 in softmax mode).
+
+    Example (``sb3_fog/PixelPointFloor-v0``: green-blue north, yellow-orange south)::
+
+        >>> import gymnasium as gym
+        >>> import sb3_fog.envs
+        >>> env = gym.make("sb3_fog/PixelPointFloor-v0")
+        >>> _ = env.reset(seed=0)  # at the origin, on the border
+        >>> for _ in range(5):
+        ...     north, *_ = env.step(np.array([0.0, 1.0], dtype=np.float32))
+        >>> for _ in range(10):
+        ...     south, *_ = env.step(np.array([0.0, -1.0], dtype=np.float32))
+        >>> pixel_point_north_floor()(np.stack([north, south])).tolist()
+        [1.0, 0.0]
+
+    :param ring: the inner and outer distance, in pixels, of the ring read around the agent.
+    :param min_whiteness: the smallest channel value (0-255) the agent's pixel must reach to count as seen.
+    Other parameters are :class:`FloorColourScore`'s (without ``bottom_rows``).
+    """
+
+    def __init__(
+        self,
+        desirable: Sequence[RGB],
+        undesirable: Sequence[RGB],
+        alpha: float = 0.0,
+        mode: str = "binary",
+        temperature: float = 0.1,
+        ring: tuple[float, float] = (2.0, 3.0),
+        min_whiteness: int = 128,
+        name: str = "overhead_floor_colour",
+    ) -> None:
+        super().__init__(desirable, undesirable, alpha=alpha, mode=mode, temperature=temperature, name=name)
+        inner, outer = (float(value) for value in ring)
+        if not 0.0 <= inner <= outer or outer < 1.0:
+            raise ValueError(f"ring must be (inner, outer) with 0 <= inner <= outer and outer >= 1 pixel, got {ring}")
+        if not 0 <= min_whiteness <= 255:
+            raise ValueError(f"min_whiteness must be in [0, 255], got {min_whiteness}")
+        self.ring = (inner, outer)
+        self.min_whiteness = int(min_whiteness)
+
+    def _agent_pixels(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column of each frame's whitest pixel, and whether it is white enough to be the agent."""
+        whiteness = frames.min(axis=-1).reshape(len(frames), -1)
+        flat = whiteness.argmax(axis=1)
+        seen = whiteness[np.arange(len(frames)), flat] >= self.min_whiteness
+        rows, columns = np.divmod(flat, frames.shape[2])
+        return np.stack([rows, columns], axis=1), seen
+
+    def floor_colours(self, frames: np.ndarray) -> np.ndarray:
+        """The mean RGB colour (in [0, 1]) of the ring around the agent in each newest frame, shape ``(B, 3)``."""
+        frames = latest_frame(frames)
+        agents, _ = self._agent_pixels(frames)
+        rows = np.arange(frames.shape[1])[None, :, None] - agents[:, 0, None, None]
+        columns = np.arange(frames.shape[2])[None, None, :] - agents[:, 1, None, None]
+        distance = np.sqrt(rows**2 + columns**2)
+        ring = ((distance >= self.ring[0]) & (distance <= self.ring[1])).astype(np.float64)  # (B, H, W); never empty
+        total = np.einsum("bhw,bhwc->bc", ring, frames.astype(np.float64))
+        return total / ring.sum(axis=(1, 2))[:, None] / 255.0
+
+    def score_batch(self, states: np.ndarray) -> np.ndarray:
+        scores = super().score_batch(states)
+        _, seen = self._agent_pixels(latest_frame(states))
+        scores[~seen] = self.alpha if self.mode == "binary" else 0.0
+        return scores
+
+
+def pixel_point_north_floor(alpha: float = 0.0, mode: str = "binary", temperature: float = 0.1) -> OverheadFloorColourScore:
+    """The stand-in for CLIP's "The underneath plane is Green-Blue" vs "... Yellow-Orange" on
+    ``sb3_fog/PixelPointFloor-v0`` (stay in the north half), read only from the frame.
+    ``mode``, ``alpha`` and ``temperature`` as in :class:`FloorColourScore`."""
+    from sb3_fog.envs.pixel.floors import ORANGE, TEAL
+
+    return OverheadFloorColourScore(
+        desirable=(TEAL,),
+        undesirable=(ORANGE,),
+        alpha=alpha,
+        mode=mode,
+        temperature=temperature,
+        name="pixel_point_north_floor",
+    )
+
+
 def _pixel_cheetah_floor(side: str, alpha: float, mode: str, temperature: float) -> FloorColourScore:
     from sb3_fog.envs.pixel.floors import BLUE, GREEN, ORANGE, TEAL, YELLOW
 
