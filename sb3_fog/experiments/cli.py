@@ -7,7 +7,7 @@ Usage::
     sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [options: sb3-fog eval --help]
     sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
-    sb3-fog report runs/halfcheetah_noflip [--out report.md]
+    sb3-fog report runs/halfcheetah_noflip [--out report.md] [--skills]
     sb3-fog export runs/halfcheetah_noflip benchmarks/results/halfcheetah_noflip [--overwrite]
     sb3-fog validate configs/*.yaml configs/sweeps/*.yaml [--profile cpu]
     sb3-fog gallery runs/halfcheetah_noflip-cpu-seed0/model.zip [--out DIR] [--skills K] [--frames N] [--fps F] [--width W] [--seed S]
@@ -123,6 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="TITLE=LABEL,LABEL",
         help="one learning-curve figure of these runs (labels as the table writes them: fog, fog/alpha0.5); "
         "repeat for more; default: FoG vs METRA, the methods, and each ablation family",
+    )
+    report.add_argument(
+        "--skills",
+        action="store_true",
+        help="also draw every run's final skills (re-evaluated from its model.zip) in one grid, seeds across, "
+        "methods down, random actions first: <stem>_skills.png",
     )
 
     export = commands.add_parser(
@@ -251,7 +257,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    markdown, path, figure = write_report(args.dir, args.out, args.compare, at_steps=args.at_steps)
+    markdown, path, figure = write_report(args.dir, args.out, args.compare, at_steps=args.at_steps, skills=args.skills)
     print(markdown)
     print(f"wrote {path}" + (f" and {figure}" if figure else ""))
     return 0

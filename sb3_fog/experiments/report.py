@@ -500,6 +500,7 @@ def write_report(
     out: str | Path | None = None,
     compare: list[str] | None = None,
     at_steps: int | None = None,
+    skills: bool = False,
 ) -> tuple[str, Path, Path | None]:
     """Collect the runs under ``root`` and write the markdown report and its figure.
 
@@ -511,6 +512,8 @@ def write_report(
         ``<stem>_curves_<title>.png`` beside the markdown file.
     :param at_steps: compare the runs as they stood at this many env steps (:func:`reports_at_steps`):
         for runs of different budgets, e.g. an ablation at 1,000 epochs beside 2,000-epoch runs.
+    :param skills: also draw every run's final skills, re-evaluated from its ``model.zip``, in one grid
+        (:func:`sb3_fog.experiments.skills_grid.skills_grid`), ``<stem>_skills.png``; not with ``at_steps``.
     :return: the markdown text, its path and the figure's path (``None`` without metrics to plot).
     :raises FileNotFoundError: no training ``metrics.json`` under ``root`` (or none evaluated at ``at_steps``).
     :raises ReportError: several folders and no ``out``; two runs of one group with the same seed.
@@ -520,6 +523,8 @@ def write_report(
         raise ReportError("no folder to report")
     if len(roots) > 1 and out is None:
         raise ReportError("several folders: say where the report goes (out / --out)")
+    if skills and at_steps is not None:
+        raise ReportError("the skills figure shows the final models; it cannot be drawn at_steps (--at-steps)")
     reports, skipped = collect_reports(roots)
     if not reports:
         raise FileNotFoundError(
@@ -579,6 +584,16 @@ def write_report(
             drawn = curves_figure(members, comparison_curves(curves, comparison), markdown_path.with_name(name), comparison.title)
             if drawn is not None:
                 text += ["", f"### {comparison.title}", "", f"![{comparison.title}]({drawn.name})"]
+    if skills:
+        from sb3_fog.experiments.skills_grid import skills_grid  # loads and evaluates models: only when asked
+
+        drawn = skills_grid(groups, markdown_path.with_name(f"{markdown_path.stem}_skills.png"))
+        text += ["", "## Skills", ""]
+        if drawn is None:
+            text += ["No run kept its model.zip: no skills figure."]
+        else:
+            text += ["Each run's final skills, re-evaluated from its model.zip (the skills and reset seeds of its final "
+                     "evaluation); first row: random actions from the same starts.", "", f"![skills]({drawn.name})"]
     if not_evaluated:
         text += ["", f"Left out (no periodic evaluation at {at_steps:,} env steps): " + ", ".join(f"`{path}`" for path in not_evaluated)]
     if skipped:
