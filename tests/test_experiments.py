@@ -216,6 +216,21 @@ def test_sweep_runs_a_chosen_part_of_its_grid_under_the_grid_names(tmp_path, cap
         expand_sweep(sweep, methods=["fog", "lsd"])
 
 
+def test_sweep_runs_chosen_settings_under_the_grid_names(tmp_path, capsys):
+    path = tmp_path / "ablation.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "ablation", "base": str(TINY), "methods": ["fog"], "seeds": [0],
+        "settings": {"default": {}, "alpha0.5": {"score.kwargs.alpha": 0.5}, "alpha0.8": {"score.kwargs.alpha": 0.8}},
+    }))
+    part = expand_sweep(path, settings=["alpha0.8", "alpha0.5"])  # the file's order, not the argument's
+    assert [run.name for run in part] == ["alpha0.5-fog-seed0", "alpha0.8-fog-seed0"]
+    assert [run.config.score.kwargs["alpha"] for run in part] == [0.5, 0.8]
+    assert main(["sweep", str(path), "--out", str(tmp_path / "dry"), "--dry-run", "--settings", "alpha0.5"]) == 0
+    assert capsys.readouterr().out.split() == ["new", str(tmp_path / "dry" / "alpha0.5-fog-seed0")]
+    with pytest.raises(ConfigError, match=r"\['alpha0.3'\] are not settings of sweep"):
+        expand_sweep(path, settings=["alpha0.3", "default"])
+
+
 def test_ray_sweep_redoes_only_the_missing_run(tmp_path):
     ray = pytest.importorskip("ray")
     # One local instance for both passes (run_sweep leaves an instance it did not start running):

@@ -5,7 +5,7 @@ Usage::
 
     sb3-fog train configs/halfcheetah_noflip.yaml --profile cpu [--set algo_kwargs.learning_rate=3e-4] [--out DIR] [--resume]
     sb3-fog eval runs/halfcheetah_noflip-cpu-seed0/model.zip [options: sb3-fog eval --help]
-    sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--executor local|ray] [--workers N]
+    sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml --profile cpu [--seeds 0 1] [--methods fog] [--settings alpha0.5] [--executor local|ray] [--workers N]
                   [--ray-address ADDR] [--out DIR] [--dry-run]
     sb3-fog report runs/halfcheetah_noflip [--out report.md] [--skills]
     sb3-fog export runs/halfcheetah_noflip benchmarks/results/halfcheetah_noflip [--overwrite]
@@ -100,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_options(sweep)
     sweep.add_argument("--seeds", type=int, nargs="+", default=None, help="run these seeds instead of the file's")
     sweep.add_argument("--methods", nargs="+", default=None, help="run only these of the file's methods")
+    sweep.add_argument("--settings", nargs="+", default=None, help="run only these of the file's settings")
     sweep.add_argument("--executor", choices=("local", "ray"), default="local", help="local process pool (default) or Ray")
     sweep.add_argument("--workers", type=int, default=None, help="runs at a time (local default: the CPU count)")
     sweep.add_argument("--ray-address", default=None, help="a Ray cluster address (default: start a local Ray instance)")
@@ -240,7 +241,8 @@ def _eval(argv: list[str]) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides, seeds=args.seeds, methods=args.methods)
+    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides, seeds=args.seeds, methods=args.methods,
+                         settings=args.settings)
     name = load_yaml(args.sweep)["name"]
     out = Path(args.out) if args.out else Path("runs") / str(name)
     if args.dry_run:

@@ -123,6 +123,7 @@ def expand_sweep(
     overrides: Iterable[str] = (),
     seeds: Sequence[int] | None = None,
     methods: Sequence[str] | None = None,
+    settings: Sequence[str] | None = None,
 ) -> list[RunSpec]:
     """Read a sweep file and validate the config of every run of its grid (nothing is built).
 
@@ -132,6 +133,7 @@ def expand_sweep(
     :param seeds: run these seeds instead of the file's (``None``: the file's).
     :param methods: run only these of the file's methods (``None``: all of them); run folders keep
         their names, so a part of a grid run first is skipped when the whole grid runs later.
+    :param settings: run only these of the file's settings (``None``: all of them), likewise.
     :raises ConfigError: naming the key (and the run) at fault.
     """
     path = Path(path)
@@ -158,8 +160,14 @@ def expand_sweep(
         if unknown:
             raise ConfigError("methods", f"{unknown} are not methods of sweep {path} (it has {sorted(method_overrides)})")
         method_overrides = {method: extra for method, extra in method_overrides.items() if method in methods}
+    grid_settings = sweep.settings
+    if settings is not None:
+        unknown = sorted(set(map(str, settings)) - set(map(str, grid_settings)))
+        if unknown:
+            raise ConfigError("settings", f"{unknown} are not settings of sweep {path} (it has {sorted(map(str, grid_settings))})")
+        grid_settings = {setting: extra for setting, extra in grid_settings.items() if str(setting) in set(map(str, settings))}
     runs = []
-    for setting, setting_overrides in sweep.settings.items():
+    for setting, setting_overrides in grid_settings.items():
         # Seeds outermost within a setting: a sweep stopped halfway leaves whole seeds of every method.
         for seed in sweep.seeds:
             for method, extra in method_overrides.items():
