@@ -23,27 +23,8 @@ FROZEN=${FROZEN:-/work/frozen/sb3_fog-$COMMIT}
 RUNS=${RUNS:-/work/runs/paper_budget}
 PYTHON=${PYTHON:-$here/.venv/bin/python}
 
-# a worktree whose registration was lost (a new clone of this repository): repair it, else make it again
-# at the same commit (same code; the run folders live elsewhere and resume as they were)
-if [ -d "$FROZEN" ] && ! git -C "$FROZEN" rev-parse HEAD >/dev/null 2>&1; then
-    git -C "$here" worktree repair "$FROZEN" >/dev/null 2>&1 || true
-    if ! git -C "$FROZEN" rev-parse HEAD >/dev/null 2>&1; then
-        mv "$FROZEN" "$FROZEN.broken.$(date +%s)"
-        git -C "$here" worktree prune
-    fi
-fi
-if [ ! -d "$FROZEN" ]; then
-    mkdir -p "$(dirname "$FROZEN")"
-    git -C "$here" worktree add --detach "$FROZEN" "$COMMIT"
-fi
-want=$(git -C "$here" rev-parse "$COMMIT^{commit}")
-[ "$(git -C "$FROZEN" rev-parse HEAD)" = "$want" ] || { echo "paper_budget_runs: $FROZEN is not at $COMMIT" >&2; exit 1; }
-[ -z "$(git -C "$FROZEN" status --porcelain --untracked-files=no)" ] || { echo "paper_budget_runs: $FROZEN has changes" >&2; exit 1; }
-imported=$(cd "$FROZEN" && "$PYTHON" -c 'import sb3_fog; print(sb3_fog.__file__)')
-[ "$imported" = "$FROZEN/sb3_fog/__init__.py" ] || { echo "paper_budget_runs: runs would import $imported" >&2; exit 1; }
+source "$here/benchmarks/frozen_checkout.sh"  # sets want and packages, or exits
 mkdir -p "$RUNS"
-# the libraries beside the frozen code (they come from PYTHON's environment, not from the worktree)
-packages=$(cd "$FROZEN" && "$PYTHON" -c 'import importlib.metadata as m; print(" ".join(f"{p}=={m.version(p)}" for p in ("torch", "numpy", "stable-baselines3", "gymnasium", "mujoco")))')
 
 run() {  # METHOD SEED: train or resume one run; its console goes to RUNS/METHOD_sSEED.log
     local name="$1_s$2"
