@@ -33,8 +33,7 @@
 # interpreter with sb3_fog's dependencies; its own sb3_fog is shadowed by the frozen checkout's).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-COMMIT=${COMMIT:-HEAD}
-COMMIT=$(git -C "$here" rev-parse --short "$COMMIT^{commit}")
+COMMIT=${COMMIT:-7f8cefe}
 FROZEN=${FROZEN:-/work/frozen/sb3_fog-$COMMIT}
 RUNS=${RUNS:-/work/runs/faithful_comparison}
 PYTHON=${PYTHON:-$here/.venv/bin/python}
