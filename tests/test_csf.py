@@ -137,3 +137,33 @@ def test_learns_on_point_env_and_round_trips(tmp_path, algorithm):
     loaded.set_env(point_env(score=point_north()))
     loaded.learn(100, reset_num_timesteps=False)
     assert loaded.logger.name_to_value["train/n_updates"] > model.logger.name_to_value["train/n_updates"]
+
+
+@pytest.mark.parametrize("algorithm", [CSF, GuidedCSF])
+def test_learns_from_pixels_with_an_encoder_per_network_and_round_trips(tmp_path, algorithm):
+    from sb3_fog import SkillEnv
+    from sb3_fog.csf import CSFMultiInputPolicy
+    from sb3_fog.envs import PIXEL_POINT_FLOOR_ID
+    from sb3_fog.scores import pixel_point_north_floor
+
+    def make():
+        return SkillEnv(gym.make(PIXEL_POINT_FLOOR_ID, size=16), skill_dim=2, score=pixel_point_north_floor())
+
+    model = algorithm("MultiInputPolicy", make(), learning_starts=100, batch_size=16, gradient_steps=2, num_negatives=8,
+                      policy_kwargs={"net_arch": [16, 16], "features_extractor_kwargs": {"channels": (4,)}},
+                      phi_net_arch=(16, 16), phi_cnn_channels=(4,), seed=0, device="cpu")
+    assert isinstance(model.policy, CSFMultiInputPolicy)
+    encoders = {id(model.critic.features_extractor), *map(id, model.critic.extra_extractors), id(model.actor.features_extractor)}
+    assert len(encoders) == 3  # each twin critic and the actor have their own CNN, as in METRA
+    start = [parameter.detach().clone() for parameter in model.phi.parameters()]
+    model.learn(200)
+    assert model.logger.name_to_value["train/n_updates"] > 0
+    assert any(not th.equal(a, b) for a, b in zip(start, model.phi.parameters()))  # phi trained, on frames
+    batch = model.replay_buffer.sample(4)
+    psis = model.critic(batch.observations, batch.actions)
+    assert [psi.shape for psi in psis] == [(4, 2), (4, 2)]  # successor features in R^D, D = skill dim
+    model.save(tmp_path / "model")
+    loaded = algorithm.load(tmp_path / "model", device="cpu")
+    assert isinstance(loaded.policy, CSFMultiInputPolicy)
+    for saved, restored in zip(model.critic(batch.observations, batch.actions), loaded.critic(batch.observations, batch.actions)):
+        th.testing.assert_close(restored, saved)

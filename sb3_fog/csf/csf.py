@@ -22,7 +22,6 @@ from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import torch as th
-from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.utils import update_learning_rate
@@ -32,7 +31,7 @@ from torch.nn import functional as F
 from sb3_fog.dads.dads import sample_skills
 from sb3_fog.fog.fog import ScoreGuidance
 from sb3_fog.metra.metra import METRA, Samples
-from sb3_fog.metra.policies import MetraPolicy
+from sb3_fog.metra.policies import MetraMultiInputPolicy, MetraPolicy
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi, PhiLosses
 from sb3_fog.skills import ContinuousSkills, DiscreteSkills, SkillSpace
@@ -131,12 +130,11 @@ def successor_feature_head(critic: ContinuousCritic, dim: int) -> None:
         q_net[-1] = nn.Linear(last.in_features, dim).to(last.weight.device)
 
 
-class CSFPolicy(MetraPolicy):
-    """METRA's policy whose twin critics output successor features psi(s, a, z) in R^D (CSF's "Q
-    networks", ``output_dim=dim_option`` in the official code); the actor is unchanged.
+class SuccessorFeatureCritics:
+    """Mixin for a METRA policy: its twin critics output successor features psi(s, a, z) in R^D (CSF's
+    "Q networks", ``output_dim=dim_option`` in the official code); the actor is unchanged.
 
     :param successor_dim: D, the size of phi's output (:class:`CSF` sets it to the skill dimension).
-    Other parameters are :class:`sb3_fog.metra.policies.MetraPolicy`'s.
     """
 
     def __init__(self, *args: Any, successor_dim: int = 1, **kwargs: Any) -> None:
@@ -144,12 +142,23 @@ class CSFPolicy(MetraPolicy):
         super().__init__(*args, **kwargs)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> ContinuousCritic:
-        critic = super().make_critic(features_extractor)
+        critic = super().make_critic(features_extractor)  # type: ignore[misc]
         successor_feature_head(critic, self.successor_dim)
         return critic
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {**super()._get_constructor_parameters(), "successor_dim": self.successor_dim}
+        return {**super()._get_constructor_parameters(), "successor_dim": self.successor_dim}  # type: ignore[misc]
+
+
+class CSFPolicy(SuccessorFeatureCritics, MetraPolicy):
+    """METRA's flat-state policy with successor-feature critics (:class:`SuccessorFeatureCritics`).
+    Parameters: ``successor_dim`` and :class:`sb3_fog.metra.policies.MetraPolicy`'s."""
+
+
+class CSFMultiInputPolicy(SuccessorFeatureCritics, MetraMultiInputPolicy):
+    """METRA's pixel policy (a CNN encoder per network) with successor-feature critics, as the official
+    code's pixel runs (Quadruped, Humanoid, Kitchen) build them on METRA's encoder. Parameters:
+    ``successor_dim`` and :class:`sb3_fog.metra.policies.MetraMultiInputPolicy`'s."""
 
 
 class CSF(METRA):
@@ -171,7 +180,8 @@ class CSF(METRA):
         >>> model = CSF("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [64, 64]},
         ...             phi_net_arch=(64, 64)).learn(800)
 
-    :param policy: ``"MlpPolicy"`` (flat states) or a :class:`CSFPolicy` subclass.
+    :param policy: ``"MlpPolicy"`` (flat states), ``"MultiInputPolicy"`` (pixels: SkillEnv's
+        ``{"pixels", "skill"}``; phi gets METRA's CNN too) or a subclass of either.
     :param env: a :class:`sb3_fog.FoGWrapper`-wrapped env with continuous skills (or a VecEnv of them).
     :param infonce_lambda: the coefficient of the contrastive log-sum-exp term (``--infonce_lam``: 5.0).
     :param num_negatives: prior skills in the log-sum-exp per step (``--num_negative_z``: 256).
@@ -181,7 +191,7 @@ class CSF(METRA):
     and ``dual_learning_rate`` have no effect (no dual term).
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CSFPolicy}
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CSFPolicy, "MultiInputPolicy": CSFMultiInputPolicy}
     phi_class = ContrastivePhi
 
     def __init__(
@@ -205,8 +215,6 @@ class CSF(METRA):
                 f"{type(self).__name__} pairs phi with continuous skills (Q = psi^T z, negatives from the skill prior), "
                 "as its official runs do; discrete skills are not supported: use FoGWrapper(..., discrete=False)"
             )
-        if isinstance(self.observation_space, spaces.Dict):
-            raise ValueError(f"{type(self).__name__} is built for flat states here; pixel observations are not supported")
         self.policy_kwargs = {**self.policy_kwargs, "successor_dim": self.skill_space.dim}
         super()._setup_model()
 
