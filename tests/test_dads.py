@@ -11,7 +11,7 @@ from conftest import tiny_fog
 from stable_baselines3.common.vec_env import DummyVecEnv
 from test_diayn import point_env, set_linear
 
-from sb3_fog import DADS, FoG, GaussianSkills, GuidedDADS
+from sb3_fog import DADS, FoG, GaussianSkills, GuidedDADS, SkillEnv
 from sb3_fog.dads import SkillDynamics, sample_skills
 from sb3_fog.scores import point_north
 from sb3_fog.skills import ContinuousSkills, DiscreteSkills
@@ -149,6 +149,15 @@ def test_guided_dads_needs_a_score_and_inputs_are_checked():
         DADS("MlpPolicy", gym.make("sb3_fog/PointNav-v0"))
     with pytest.raises(ValueError, match="flat states"):
         SkillDynamics(state_shape=(3, 8, 8), skill_dim=2)
+    # pixels: refused by name, before anything is built (a config says so in one line: the CLI's check)
+    pixels = SkillEnv(gym.make("sb3_fog/PixelPointNav-v0", size=16), skill_dim=2, unit_length=False)
+    with pytest.raises(ValueError, match="MultiInputPolicy"):
+        DADS("MultiInputPolicy", pixels)
+    from sb3_fog.experiments.config import ConfigError
+    from sb3_fog.experiments.loading import load_config
+
+    with pytest.raises(ConfigError, match="unknown policy 'MultiInputPolicy' for DADS"):
+        load_config("configs/pixel_point_north.yaml", overrides=["method=dads"])
     with pytest.raises(ValueError, match="num_alt_samples"):
         tiny_fog(point_env(unit_length=False), algorithm=DADS, num_alt_samples=0)
     assert not issubclass(GuidedDADS, FoG) and GuidedDADS.transition_scores is FoG.transition_scores

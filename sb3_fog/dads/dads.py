@@ -25,15 +25,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.policies import BasePolicy
 from torch import nn
 from torch.nn import functional as F
 
 from sb3_fog.fog.fog import ScoreGuidance
 from sb3_fog.metra.metra import METRA, Samples
+from sb3_fog.metra.policies import MetraPolicy
 from sb3_fog.networks import METRA_CNN_CHANNELS
 from sb3_fog.phi import MetraPhi, PhiLosses, build_mlp
 from sb3_fog.skills import DiscreteSkills, GaussianSkills, SkillSpace
@@ -219,6 +221,8 @@ class DADS(METRA):
     ``dual_slack`` and ``dual_learning_rate`` have no effect (no dual term).
     """
 
+    # flat states only: a config (or a user) naming "MultiInputPolicy" is told so before anything is built
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MetraPolicy}
     phi_class = SkillDynamics
 
     def __init__(
