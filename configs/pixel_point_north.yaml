@@ -1,6 +1,6 @@
 # Pixel FoG on a CPU: the point seen from above on a two-coloured floor (sb3_fog/PixelPointFloor-v0:
 # 32 x 32 RGB frames of [-25, 25]^2, green-blue north of y = 0, yellow-orange south, the point a white
-# one-pixel blob), intention "stay on the green-blue floor" scored from the frame alone by the CPU
+# one-pixel blob, walls at the frame's edge so that every state is seen), intention "stay on the green-blue floor" scored from the frame alone by the CPU
 # stand-in for CLIP (`pixel_point_north_floor`: the floor colour in a ring 2-3 pixels around the
 # whitest pixel; it agrees with the true y > 0 on 100% of 5,000 random in-frame positions) every 2nd
 # frame (the paper's pixel N), binary with alpha = 0. Pixel METRA's skills fan out on this env at

@@ -93,3 +93,30 @@ def test_a_black_floor_is_the_plain_env_pixel_for_pixel():
 def test_bad_floors_are_refused(floor):
     with pytest.raises(ValueError, match="floor must be two RGB colours"):
         PixelPointNavEnv(floor=floor)
+
+
+def test_walls_keep_the_point_where_the_frame_and_the_score_see_it():
+    from sb3_fog.envs import PIXEL_POINT_FLOOR_ID
+    from sb3_fog.scores import pixel_point_north_floor
+
+    env = gym.make(PIXEL_POINT_FLOOR_ID)
+    env.reset(seed=0)
+    for _ in range(49):
+        frame, _, _, _, info = env.step(np.array([1.0, 1.0], np.float32))  # 49 units north-east: into the corner
+    bound = 25.0 * (1 - 1 / 32)
+    assert info["true_state"].tolist() == pytest.approx([bound, bound])
+    row, column = np.unravel_index(frame.min(axis=-1).argmax(), frame.shape[:2])
+    assert (row, column) == (0, 31) and frame[row, column].min() > 200  # seen, in the top-right pixel
+    assert pixel_point_north_floor()(frame[None]).tolist() == [1.0]
+    open_plane = PixelPointNavEnv(extent=25.0)
+    open_plane.reset(seed=0)
+    for _ in range(49):
+        _, _, _, _, info = open_plane.step(np.array([1.0, 1.0], np.float32))
+    assert info["true_state"][0] > 48.0  # no walls by default: the frame loses the point
+
+
+def test_a_bound_inside_the_start_noise_is_refused():
+    from sb3_fog.envs.point import PointNavEnv
+
+    with pytest.raises(ValueError, match="bound must be larger than start_noise"):
+        PointNavEnv(bound=0.05)

@@ -79,13 +79,13 @@ def register_envs() -> None:
     )
     gym.register(id=POINT_ID, entry_point="sb3_fog.envs.point:PointNavEnv", max_episode_steps=50)
     gym.register(id=PIXEL_POINT_ID, entry_point="sb3_fog.envs.point:PixelPointNavEnv", max_episode_steps=50)
-    # the same, on a floor whose colour marks the half: green-blue north, yellow-orange south (issue 31's
-    # pixel FoG check; the colours are the pixel cheetah's desirable and hazardous ones)
+    # the same, on a floor whose colour marks the half: green-blue north, yellow-orange south (the colours
+    # of the pixel cheetah's desirable and hazardous areas), walled so that every state is in the frame
     gym.register(
         id=PIXEL_POINT_FLOOR_ID,
         entry_point="sb3_fog.envs.point:PixelPointNavEnv",
         max_episode_steps=50,
-        kwargs={"floor": (TEAL, ORANGE)},
+        kwargs={"floor": (TEAL, ORANGE), "walls": True},
     )
 
 

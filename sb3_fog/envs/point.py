@@ -43,15 +43,20 @@ class PointNavEnv(gym.Env):
 
     :param max_step: the largest move per step along each axis.
     :param start_noise: half-width of the uniform noise of the start position.
+    :param bound: walls: the position is clipped to ``[-bound, bound]`` on each axis after every
+        move (``None``: an open plane).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, max_step: float = 1.0, start_noise: float = 0.1) -> None:
+    def __init__(self, max_step: float = 1.0, start_noise: float = 0.1, bound: float | None = None) -> None:
         if max_step <= 0:
             raise ValueError(f"max_step must be > 0, got {max_step}")
+        if bound is not None and not bound > start_noise:
+            raise ValueError(f"bound must be larger than start_noise ({start_noise}), got {bound}")
         self.max_step = float(max_step)
         self.start_noise = float(start_noise)
+        self.bound = None if bound is None else float(bound)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._position = np.zeros(2, dtype=np.float32)
@@ -70,6 +75,8 @@ class PointNavEnv(gym.Env):
         if action.shape != (2,):
             raise ValueError(f"PointNavEnv takes actions of shape (2,), got {action.shape}")
         self._position = (self._position + self.max_step * action).astype(np.float32)
+        if self.bound is not None:
+            self._position = np.clip(self._position, -self.bound, self.bound).astype(np.float32)
         return self._position.copy(), 0.0, False, False, self._info()
 
 
@@ -95,13 +102,17 @@ class PixelPointNavEnv(PointNavEnv):
     pixel whose centre lies north of ``y = 0`` shows the ``north`` colour, the others ``south``, and
     the white blob is blended over it (``floor * (1 - w) + white * w``). The colour around the point
     then says which half it is in, for a score that reads only the frame
-    (:func:`sb3_fog.scores.pixel_point_north_floor`). Registered so as ``sb3_fog/PixelPointFloor-v0``
-    (teal north, orange south).
+    (:func:`sb3_fog.scores.pixel_point_north_floor`). With ``walls=True`` the point cannot leave the
+    square the frame shows (its centre stays within the outermost pixel centres), so that every state
+    is seen: a skill past the frame's edge would see a frame that no longer changes, and neither phi
+    nor a frame score could tell where it is. Registered with both as ``sb3_fog/PixelPointFloor-v0``
+    (teal north, orange south, walls).
 
     :param size: the frame's height and width in pixels.
     :param extent: half the side of the square the frame shows (a skill moves at most 50 per episode).
     :param blob_sigma: the blob's standard deviation in pixels.
     :param floor: ``None`` (black) or the RGB colours (in [0, 1]) of the north and the south half.
+    :param walls: keep the point inside the square the frame shows.
     Other parameters are :class:`PointNavEnv`'s.
     """
 
@@ -113,10 +124,13 @@ class PixelPointNavEnv(PointNavEnv):
         max_step: float = 1.0,
         start_noise: float = 0.1,
         floor: tuple[RGB, RGB] | None = None,
+        walls: bool = False,
     ) -> None:
-        super().__init__(max_step=max_step, start_noise=start_noise)
         if size < 8 or extent <= 0 or blob_sigma <= 0:
             raise ValueError(f"need size >= 8, extent > 0 and blob_sigma > 0; got {size}, {extent}, {blob_sigma}")
+        # the outermost pixel centres lie half a pixel inside the frame's edge
+        bound = float(extent) * (1.0 - 1.0 / int(size)) if walls else None
+        super().__init__(max_step=max_step, start_noise=start_noise, bound=bound)
         self.size, self.extent, self.blob_sigma = int(size), float(extent), float(blob_sigma)
         self.observation_space = spaces.Box(0, 255, shape=(self.size, self.size, 3), dtype=np.uint8)
         self._pixel_centres = np.arange(self.size, dtype=np.float32) + 0.5
