@@ -136,13 +136,13 @@ def build_timing_model(method: str, width: int, n_envs: int, seed: int, learning
 
 
 def cpu_model() -> str:
-    """``lscpu``'s model line, as the run folders name a CPU (:func:`sb3_fog.reevaluation.cpu_model`).
+    """``lscpu``'s model line, as the run folders name a CPU (:func:`sb3_fog.evaluation.reevaluation.cpu_model`).
 
     An older sb3_fog on ``PYTHONPATH`` (the before side of a comparison) may lack that function:
     then the platform's processor name.
     """
     try:
-        from sb3_fog.reevaluation import cpu_model as library_cpu_model
+        from sb3_fog.evaluation.reevaluation import cpu_model as library_cpu_model
     except ImportError:
         return platform.processor() or platform.machine() or "unknown CPU"
     return library_cpu_model()

@@ -29,10 +29,10 @@ import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 
-from sb3_fog.downstream import GoalReaching, SkillSelection
+from sb3_fog.applications.downstream import GoalReaching, SkillSelection
+from sb3_fog.applications.saved_models import load_model
 from sb3_fog.envs import HALFCHEETAH_ID
 from sb3_fog.envs.statistics import preset_statistics
-from sb3_fog.saved_models import load_model
 
 RESULTS = Path(__file__).parent / "results" / "downstream_controller.jsonl"
 

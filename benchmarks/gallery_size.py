@@ -4,7 +4,7 @@ Issue 29, item 6: the 48-skill HalfCheetah page was 18.5 MB of animated GIFs (~2
 51-frame animation), too big to mail. Two measurements of a committed model:
 
 * **formats**: the first ``--skills`` skills are rendered as the gallery renders them (the frames are
-  taken from the writer :func:`sb3_fog.video.record_skill_video` feeds), and the same frames are
+  taken from the writer :func:`sb3_fog.evaluation.video.record_skill_video` feeds), and the same frames are
   encoded as a GIF (``--format gif``), H.264 MP4 at several constant rate factors (the gallery's
   default is :data:`sb3_fog.experiments.gallery.DEFAULT_CRF`), VP9 WebM and lossy animated WebP. Each file is
   decoded back and compared with the rendered frames (PSNR over all pixels, RGB), so that the bytes
@@ -34,7 +34,7 @@ import torch as th
 from common import cpu_model
 from PIL import Image, ImageSequence
 
-import sb3_fog.video as video
+import sb3_fog.evaluation.video as video
 from sb3_fog.experiments.gallery import AnimationSettings, build_gallery
 
 MP4_SETTINGS = ((17, "medium"), (20, "medium"), (23, "medium"), (26, "medium"), (20, "veryslow"), (23, "veryslow"),
@@ -44,7 +44,7 @@ WEBP_QUALITIES = (40, 60, 80)
 
 
 class FrameTap:
-    """Wraps :func:`sb3_fog.video.open_video_writer`: every file is written as before, and its frames kept."""
+    """Wraps :func:`sb3_fog.evaluation.video.open_video_writer`: every file is written as before, and its frames kept."""
 
     def __init__(self, open_writer: Callable[..., Any]) -> None:
         self.open_writer = open_writer
@@ -99,7 +99,7 @@ def read_pillow(path: Path, fps: float) -> np.ndarray:
 
 
 def encode_library(frames: np.ndarray, path: Path, fps: float, crf: int, preset: str) -> None:
-    """``frames`` as the library writes them (GIF or H.264 MP4, :func:`sb3_fog.video.open_video_writer`)."""
+    """``frames`` as the library writes them (GIF or H.264 MP4, :func:`sb3_fog.evaluation.video.open_video_writer`)."""
     writer = video.open_video_writer(path, fps, crf, preset)
     for frame in frames:
         writer.append_data(frame)

@@ -18,7 +18,7 @@ import numpy as np
 import torch as th
 from common import cpu_model, machine, write_json
 
-from sb3_fog.demo import METHODS, train_point
+from sb3_fog.applications.demo import METHODS, train_point
 
 RESULTS = Path(__file__).parent / "results" / "learning_point.json"
 

@@ -1,7 +1,7 @@
-"""One registry of what the package offers by name: methods and ready scores (regions: :mod:`sb3_fog.metrics`).
+"""One registry of what the package offers by name: methods and ready scores (regions: :mod:`sb3_fog.evaluation.metrics`).
 
 :data:`METHODS` is the one table of methods: the experiment configs (``method:``), the evaluation
-CLI (``--algo``) and the loader of saved files (:func:`sb3_fog.saved_models.load_model`) all read
+CLI (``--algo``) and the loader of saved files (:func:`sb3_fog.applications.saved_models.load_model`) all read
 it, so a name means the same thing everywhere. :mod:`sb3_fog.experiments.registry` adds the
 config-only scores on top.
 """

@@ -9,7 +9,7 @@ from conftest import every_state_desirable, tiny_fog
 from stable_baselines3.common.logger import Figure, KVWriter, configure
 
 from sb3_fog import FoGWrapper
-from sb3_fog.callbacks import SkillEvaluationCallback
+from sb3_fog.evaluation.callbacks import SkillEvaluationCallback
 from sb3_fog.scores import halfcheetah_not_flipped
 
 
@@ -101,8 +101,8 @@ def test_bad_eval_envs_are_rejected(tmp_path):
 
 
 def test_video_of_discrete_skills_in_a_grid_with_every_second_frame(tmp_path):
+    from sb3_fog.evaluation.video import record_skill_video
     from sb3_fog.skills import DiscreteSkills
-    from sb3_fog.video import record_skill_video
 
     skills = DiscreteSkills(3)
     path = record_skill_video(
@@ -132,8 +132,8 @@ def test_a_video_feeds_the_policy_the_states_its_evaluation_feeds_it(tmp_path):
     """A model trained on normalised states sees them normalised in its videos too (it saw raw
     states there once, and its videos showed other behaviour than its evaluation)."""
     from sb3_fog.envs.statistics import preset_statistics
+    from sb3_fog.evaluation.video import record_skill_video
     from sb3_fog.skills import make_skill_space
-    from sb3_fog.video import record_skill_video
 
     skills = make_skill_space(2)
     statistics = preset_statistics("sb3_fog/HalfCheetah-v0")

@@ -15,12 +15,12 @@ from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
 import sb3_fog.envs.rendering
 from sb3_fog import FoGWrapper
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
 from sb3_fog.envs.rendering import RenderingBackendError
+from sb3_fog.evaluation.video import record_skill_video
 from sb3_fog.experiments.cli import main as sb3_fog_main
 from sb3_fog.extras import MissingExtra
 from sb3_fog.judge.__main__ import main as judge_main
-from sb3_fog.video import record_skill_video
 
 TINY = Path(__file__).resolve().parents[1] / "configs" / "tiny_point.yaml"
 

@@ -16,8 +16,8 @@ from sb3_fog.experiments.cli import ROUTED, build_parser, main
 
 #: Each subcommand and the module whose ``python -m`` runs the same command line.
 SUBCOMMANDS = {
-    "train": None, "eval": "sb3_fog.saved_models", "sweep": None, "report": None, "export": None, "validate": None,
-    "gallery": None, "demo": "sb3_fog.demo", "llm-score": "sb3_fog.llm", "dodont": "sb3_fog.experiments.dodont_command",
+    "train": None, "eval": "sb3_fog.applications.saved_models", "sweep": None, "report": None, "export": None, "validate": None,
+    "gallery": None, "demo": "sb3_fog.applications.demo", "llm-score": "sb3_fog.llm", "dodont": "sb3_fog.experiments.dodont_command",
     "judge": "sb3_fog.judge",
 }  # fmt: skip
 

@@ -1,7 +1,7 @@
 import pytest
 
-from sb3_fog.demo import main, train_point
-from sb3_fog.reevaluation import cpu_name
+from sb3_fog.applications.demo import main, train_point
+from sb3_fog.evaluation.reevaluation import cpu_name
 
 
 def test_demo_runs_end_to_end_and_writes_the_figure(tmp_path, capsys):
@@ -33,7 +33,7 @@ def test_the_committed_models_load_and_evaluate_as_their_runs_recorded(tmp_path,
     within the cross-CPU tolerances above; the demo says that its numbers are a re-evaluation."""
     import json
 
-    from sb3_fog.demo import MODELS_DIR, PRETRAINED
+    from sb3_fog.applications.demo import MODELS_DIR, PRETRAINED
 
     out = tmp_path / "hc.png"
     main(["--pretrained", "--out", str(out)])
@@ -56,7 +56,7 @@ def test_the_committed_models_load_and_evaluate_as_their_runs_recorded(tmp_path,
 
 
 def test_pretrained_without_the_models_says_where_they_live(tmp_path):
-    from sb3_fog.demo import evaluate_pretrained
+    from sb3_fog.applications.demo import evaluate_pretrained
 
     with pytest.raises(FileNotFoundError, match="repository's models/ folder"):
         evaluate_pretrained("halfcheetah_noflip_fog", models_dir=tmp_path)

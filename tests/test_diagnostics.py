@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sb3_fog.diagnostics import plot_episode_scores, score_accuracy, score_episodes
+from sb3_fog.evaluation.diagnostics import plot_episode_scores, score_accuracy, score_episodes
 from sb3_fog.scores import StateScore, halfcheetah_not_flipped
 
 

@@ -101,7 +101,7 @@ def test_demonstrations_are_recorded_from_a_policy():
 
 
 def test_kept_demonstrations_show_the_behaviour_most_clearly_first(monkeypatch):
-    import sb3_fog.evaluation as evaluation_module
+    import sb3_fog.evaluation.rollouts as evaluation_module
     from sb3_fog.evaluation import SkillTrajectory
 
     # five episodes, undesirable in 0, 1, 2, 6 and 4 of their 8 steps (episode 3: never)

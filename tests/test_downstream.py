@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
-from sb3_fog.downstream import GoalReaching, SkillSelection
+from sb3_fog.applications.downstream import GoalReaching, SkillSelection
 from sb3_fog.skills import ContinuousSkills, DiscreteSkills
 
 

@@ -45,8 +45,8 @@ def test_an_eval_env_normalised_unlike_the_model_is_refused(tmp_path):
     from conftest import tiny_fog
     from stable_baselines3 import SAC
 
-    from sb3_fog.callbacks import SkillEvaluationCallback
     from sb3_fog.envs.statistics import StateStatistics
+    from sb3_fog.evaluation.callbacks import SkillEvaluationCallback
 
     statistics = StateStatistics((0.0, 0.0), (2.0, 2.0))
 

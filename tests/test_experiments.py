@@ -44,7 +44,7 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     # the config SB3 was given is not changed by it (SB3 writes into policy_kwargs)
     assert report["config"]["algo_kwargs"]["policy_kwargs"] == {"net_arch": [32, 32]}
 
-    # eval is sb3_fog.saved_models's command line; the run's config fills in env, score, region and the
+    # eval is sb3_fog.applications.saved_models's command line; the run's config fills in env, score, region and the
     # evaluation seed, so it reproduces the final evaluation exactly
     assert main(["eval", str(run / "model.zip"), "--video-skills", "0"]) == 0
     evaluated = json.loads((run / "evaluation" / "metrics.json").read_text())

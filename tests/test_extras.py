@@ -131,7 +131,7 @@ from sb3_fog.experiments.report import bootstrap_interval
 from sb3_fog.llm.client import LLMError, complete
 from sb3_fog.llm.worker import Sandbox, _seccomp_hint
 from sb3_fog.scores.clip import CLIPScore
-from sb3_fog.video import open_video_writer
+from sb3_fog.evaluation.video import open_video_writer
 
 results["clip"] = error_of(lambda: CLIPScore(("a cheetah on its feet", "a cheetah on its back")))
 results["kitchen"] = error_of(lambda: gym.make("sb3_fog/Kitchen-v0"))

@@ -285,7 +285,7 @@ def test_the_page_labels_its_metrics_as_a_reevaluation_and_says_why_they_differ(
     import html
     import json
 
-    from sb3_fog.reevaluation import cpu_name
+    from sb3_fog.evaluation.reevaluation import cpu_name
 
     run = tmp_path / "run"
     shutil.copytree(point_run, run)

@@ -119,9 +119,16 @@ def test_no_import_cycle_among_the_modules():
 
 
 # --- the layers (docs/architecture.md): core <- evaluation <- applications; llm beside evaluation -------
-#: Top-level parts of sb3_fog outside the core, by layer; a module of a package belongs to its package's layer.
-EVALUATION = ("evaluation", "metrics", "plotting", "video", "callbacks", "diagnostics", "reevaluation")
-APPLICATIONS = ("demo", "saved_models", "notebook", "downstream", "cli_errors", "experiments", "judge", "__main__")
+#: The packages (and the one module) outside the core, by layer: a module belongs to the layer of the
+#: package it lies in; every other module of sb3_fog is the core's.
+LAYER_PACKAGES = {
+    "sb3_fog.evaluation": "evaluation",
+    "sb3_fog.applications": "applications",
+    "sb3_fog.experiments": "applications",
+    "sb3_fog.judge": "applications",
+    "sb3_fog.__main__": "applications",
+    "sb3_fog.llm": "llm",
+}
 #: What each layer may import. The package itself (``sb3_fog``: the public names of every layer) is
 #: imported only by applications.
 MAY_IMPORT = {
@@ -134,20 +141,23 @@ MAY_IMPORT = {
 
 
 def layer_of(module: str) -> str:
-    parts = module.split(".")
-    if len(parts) == 1:
+    if module == "sb3_fog":
         return "package"
-    if parts[1] in APPLICATIONS:
-        return "applications"
-    if parts[1] == "llm":
-        return "llm"
-    return "evaluation" if parts[1] in EVALUATION else "core"
+    for package, layer in LAYER_PACKAGES.items():
+        if module == package or module.startswith(f"{package}."):
+            return layer
+    return "core"
 
 
 def test_every_named_part_exists():
     graph = import_graph()
-    for part in (*EVALUATION, *APPLICATIONS):
-        assert f"sb3_fog.{part}" in graph, part
+    for package in LAYER_PACKAGES:
+        assert package in graph, package
+    # the layer packages hold the modules that were once top-level parts of their layer
+    for module in ("rollouts", "metrics", "plotting", "video", "callbacks", "diagnostics", "reevaluation"):
+        assert f"sb3_fog.evaluation.{module}" in graph, module
+    for module in ("demo", "saved_models", "notebook", "downstream", "cli_errors"):
+        assert f"sb3_fog.applications.{module}" in graph, module
 
 
 def test_the_core_imports_neither_evaluation_applications_nor_llm():
@@ -161,19 +171,31 @@ def test_the_core_imports_neither_evaluation_applications_nor_llm():
     assert not broken, "\n".join(broken)
 
 
-def part_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    """The graph between sb3_fog's top-level parts (``sb3_fog.X``, package or module); the package
-    itself, which re-exports every part, is left out."""
-    def part(module: str) -> str | None:
-        parts = module.split(".")
-        return parts[1] if len(parts) > 1 else None
+#: Packages whose modules and subpackages are each a part of their own (the layers' packages);
+#: every other top-level package or module of sb3_fog is one part.
+SPLIT_PACKAGES = ("evaluation", "applications")
 
+
+def part_of(module: str) -> str | None:
+    """The part of sb3_fog ``module`` belongs to: ``X`` for ``sb3_fog.X...``, ``X.Y`` for
+    ``sb3_fog.X.Y...`` where X is a layer's package; None for the package itself."""
+    parts = module.split(".")
+    if len(parts) == 1:
+        return None
+    if parts[1] in SPLIT_PACKAGES and len(parts) > 2:
+        return ".".join(parts[1:3])
+    return parts[1]
+
+
+def part_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The graph between sb3_fog's parts (:func:`part_of`: the top-level packages and modules, and
+    those inside the layers' packages); the package itself, which re-exports every part, is left out."""
     parts: dict[str, set[str]] = {}
     for module, targets in graph.items():
-        if (source := part(module)) is None:
+        if (source := part_of(module)) is None:
             continue
         parts.setdefault(source, set()).update(
-            target_part for target in targets if (target_part := part(target)) not in (None, source)
+            target_part for target in targets if (target_part := part_of(target)) not in (None, source)
         )
     return parts
 
@@ -181,7 +203,10 @@ def part_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
 def test_no_cycle_between_the_top_level_parts():
     # imports inside functions count: a cycle hidden in a function is still a cycle
     graph = part_graph(import_graph(anywhere=True))
-    assert "experiments" in graph["saved_models"] or "registry" in graph["saved_models"]  # it sees the parts
+    saved_models = graph["applications.saved_models"]
+    assert "experiments" in saved_models or "registry" in saved_models  # it sees the parts
+    assert "evaluation.metrics" in graph["evaluation.rollouts"] and "evaluation.rollouts" in graph["evaluation"]
+    assert part_of("sb3_fog.envs.kitchen.envs") == "envs" and part_of("sb3_fog.evaluation") == "evaluation"
     cycle = find_cycle(graph)
     assert cycle is None, " -> ".join(cycle)
 
@@ -189,10 +214,15 @@ def test_no_cycle_between_the_top_level_parts():
 def test_the_layer_rule_sees_a_breach():
     # the rule as the test applies it: a core module importing evaluation, an evaluation module importing
     # an application, and the core importing the LLM package all break it
-    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.video", "sb3_fog.experiments.gallery"),
+    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.metra.metra", "sb3_fog.evaluation.metrics"),
+                           ("sb3_fog.evaluation.video", "sb3_fog.experiments.gallery"),
+                           ("sb3_fog.evaluation.callbacks", "sb3_fog.applications.saved_models"),
+                           ("sb3_fog.evaluation.plotting", "sb3_fog.llm.runner"),
                            ("sb3_fog.scores.library", "sb3_fog.llm.runner"), ("sb3_fog.phi", "sb3_fog")]:
         assert layer_of(target) not in MAY_IMPORT[layer_of(module)], (module, target)
     assert layer_of("sb3_fog.dodont.dodont") == "core" and layer_of("sb3_fog.experiments.dodont_command") == "applications"
+    assert layer_of("sb3_fog.evaluation") == "evaluation" and layer_of("sb3_fog.applications.demo") == "applications"
+    assert layer_of("sb3_fog.evaluation_extra") == "core"  # a package prefix, not a string prefix
     assert every_import(ast.parse("def f():\n    import sb3_fog.experiments.gallery\n"))  # imports inside functions count
 
 

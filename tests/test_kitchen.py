@@ -34,7 +34,7 @@ from sb3_fog.envs.kitchen import (  # noqa: E402
     use_collision_meshes_for_arm,
 )
 from sb3_fog.envs.rendering import backend_available, import_mujoco  # noqa: E402
-from sb3_fog.metrics import kitchen_task_coverage, tasks_achieved_per_trajectory  # noqa: E402
+from sb3_fog.evaluation.metrics import kitchen_task_coverage, tasks_achieved_per_trajectory  # noqa: E402
 
 th.set_num_threads(1)
 

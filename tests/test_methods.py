@@ -13,9 +13,9 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_fog import DIAYN, FRSAC, METRA, DoDont, FoG, FoGWrapper, GuidedCSF, GuidedDADS, GuidedDIAYN, GuidedLSD
+from sb3_fog.applications.saved_models import detect_algorithm, load_model, recorded_class
 from sb3_fog.experiments import ConfigError, load_config, train
 from sb3_fog.registry import METHODS, MethodSpec, method_names, method_of_class, method_spec
-from sb3_fog.saved_models import detect_algorithm, load_model, recorded_class
 from sb3_fog.scores import point_north
 from sb3_fog.wrappers import ScoreReward
 from sb3_fog.wrappers.vec_state_scoring import VecStateScoring

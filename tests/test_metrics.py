@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sb3_fog.metrics import (
+from sb3_fog.evaluation.metrics import (
     flip_percentage,
     max_abs_pitches,
     region_coverage,

@@ -1,4 +1,4 @@
-"""sb3_fog.notebook: the notebooks' shared set-up."""
+"""sb3_fog.applications.notebook: the notebooks' shared set-up."""
 
 import warnings
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from sb3_fog.notebook import TINY_VARIABLE, Notebook, is_tiny, setup_notebook
+from sb3_fog.applications.notebook import TINY_VARIABLE, Notebook, is_tiny, setup_notebook
 
 
 @pytest.fixture

@@ -14,7 +14,7 @@ NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
 FORBIDDEN = ("/work/", "/root/", "/tmp/", "Traceback", "settotalmass", "DeprecationWarning")
 #: The most a notebook's outputs may weigh (images and animations included), in bytes.
 MAX_OUTPUT_BYTES = 1_000_000
-SETUP_IMPORT = "from sb3_fog.notebook import setup_notebook"
+SETUP_IMPORT = "from sb3_fog.applications.notebook import setup_notebook"
 
 
 def code_cells(book):

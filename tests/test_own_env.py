@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 import yaml
 
+from sb3_fog.applications.saved_models import load_model
 from sb3_fog.envs import ENV_RECORDS, LAYOUTS, EnvRecord, StateLayout
 from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics, preset_statistics
 from sb3_fog.experiments import ConfigError, expand_sweep, load_config, run_sweep
 from sb3_fog.experiments import env_section as env_section_module
 from sb3_fog.experiments.cli import main
-from sb3_fog.saved_models import load_model
 
 #: 2 epochs of 4 trajectories x 25 steps = 200 env steps, checkpoints every 100.
 OWN_CONFIG = {

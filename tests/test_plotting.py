@@ -7,7 +7,7 @@ import pytest
 from sb3_fog import FoGWrapper, evaluate_skills
 from sb3_fog.envs import LAYOUTS, StateLayout
 from sb3_fog.evaluation import SkillEvaluation, SkillTrajectory
-from sb3_fog.plotting import is_one_hot, plot_skill_trajectories, skill_colors
+from sb3_fog.evaluation.plotting import is_one_hot, plot_skill_trajectories, skill_colors
 
 POINT = LAYOUTS["sb3_fog/PointNav-v0"]
 CHEETAH = LAYOUTS["sb3_fog/HalfCheetah-v0"]

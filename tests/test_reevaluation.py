@@ -8,7 +8,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from sb3_fog.reevaluation import cpu_name, differs, recorded_comparison, recorded_metrics, reevaluation_label
+from sb3_fog.evaluation.reevaluation import cpu_name, differs, recorded_comparison, recorded_metrics, reevaluation_label
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The committed HalfCheetah models' final evaluations as their runs wrote them (on the Xeon).

@@ -216,7 +216,7 @@ def test_osmesa_renders():
 def test_an_env_that_cannot_render_says_so_even_without_a_gl_backend(monkeypatch):
     # The point env has no rgb_array mode: that is what a caller must hear (RenderingUnavailable, which the
     # evaluation callback and `sb3-fog eval` skip), not the missing GL libraries it would never use.
-    from sb3_fog.video import RenderingUnavailable, make_render_env
+    from sb3_fog.evaluation.video import RenderingUnavailable, make_render_env
 
     monkeypatch.setattr(rendering, "backend_available", lambda backend: False)
     with pytest.raises(RenderingUnavailable, match="PointNav"):

@@ -8,8 +8,8 @@ from conftest import tiny_fog
 from stable_baselines3 import SAC
 
 from sb3_fog import FoGWrapper
+from sb3_fog.applications.saved_models import main, named_region
 from sb3_fog.envs import LAYOUTS
-from sb3_fog.saved_models import main, named_region
 from sb3_fog.scores import halfcheetah_not_flipped
 
 
@@ -97,7 +97,7 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
     from conftest import tiny_fog
 
     from sb3_fog import METRA, FoGWrapper
-    from sb3_fog.saved_models import detect_algorithm, load_model
+    from sb3_fog.applications.saved_models import detect_algorithm, load_model
 
     tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), algorithm=METRA).save(tmp_path / "metra.zip")
     assert detect_algorithm(tmp_path / "metra.zip") == "metra"
@@ -106,8 +106,8 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
 
 def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp_path, monkeypatch):
     """As the demo's panels do: not just "model on ENV"."""
-    from sb3_fog import saved_models
-    from sb3_fog.reevaluation import cpu_name
+    from sb3_fog.applications import saved_models
+    from sb3_fog.evaluation.reevaluation import cpu_name
 
     titles = []
     plot = saved_models.plot_skill_trajectories
@@ -123,8 +123,8 @@ def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp
 
 
 def test_the_video_labels_each_skill(cheetah_model, tmp_path, monkeypatch):
-    from sb3_fog import saved_models
-    from sb3_fog.video import record_skill_video
+    from sb3_fog.applications import saved_models
+    from sb3_fog.evaluation.video import record_skill_video
 
     calls = []
     monkeypatch.setattr(saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs))
@@ -134,8 +134,8 @@ def test_the_video_labels_each_skill(cheetah_model, tmp_path, monkeypatch):
 
 
 def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
+    from sb3_fog.evaluation.video import _grid, record_skill_video
     from sb3_fog.skills import make_skill_space
-    from sb3_fog.video import _grid, record_skill_video
 
     tiles = [np.full((40, 64, 3), 120, dtype=np.uint8) for _ in range(2)]
     colors = np.array([[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]])

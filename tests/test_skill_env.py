@@ -90,7 +90,7 @@ def _dict_env():
 
 def test_a_method_trains_and_is_evaluated_on_skill_envs_alone(tmp_path):
     from sb3_fog import METRA, evaluate_skills
-    from sb3_fog.callbacks import SkillEvaluationCallback
+    from sb3_fog.evaluation.callbacks import SkillEvaluationCallback
 
     env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())
     eval_env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())

@@ -4,8 +4,8 @@ import pytest
 from conftest import every_state_desirable, tiny_fog
 
 from sb3_fog import FoG, FoGWrapper
+from sb3_fog.applications.saved_models import load_model
 from sb3_fog.envs.statistics import STATE_STATISTICS, StateStatistics, compute_state_statistics, preset_statistics
-from sb3_fog.saved_models import load_model
 from sb3_fog.scores import StateScore
 from sb3_fog.skills import ContinuousSkills
 from sb3_fog.wrappers import SkillObservation, StateNormalization
@@ -81,7 +81,7 @@ def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
 
 
 def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
-    from sb3_fog.saved_models import evaluate_saved_model
+    from sb3_fog.applications.saved_models import evaluate_saved_model
 
     env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
                      state_normalization="preset", phi_net_arch=(8,), score=every_state_desirable())

@@ -12,10 +12,10 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
+from sb3_fog.evaluation.metrics import Region, named_region
 from sb3_fog.experiments.config import ExperimentConfig
 from sb3_fog.experiments.env_section import computed_settings, prepare_env, state_layout
 from sb3_fog.experiments.registry import build_score, torch_module_class
-from sb3_fog.metrics import Region, named_region
 from sb3_fog.registry import METHODS
 from sb3_fog.scores import Score
 from sb3_fog.skills import make_skill_space

@@ -18,8 +18,9 @@ Usage::
     sb3-fog COMMAND --help
 
 (``python -m sb3_fog`` is the same.) ``demo``, ``llm-score``, ``dodont``, ``judge`` and ``eval`` hand
-their arguments to the command lines of :mod:`sb3_fog.demo`, :mod:`sb3_fog.llm`, :mod:`sb3_fog.dodont`,
-:mod:`sb3_fog.judge` and :mod:`sb3_fog.saved_models`, which ``python -m`` of each module also runs
+their arguments to the command lines of :mod:`sb3_fog.applications.demo`, :mod:`sb3_fog.llm`,
+:mod:`sb3_fog.experiments.dodont_command`, :mod:`sb3_fog.judge` and :mod:`sb3_fog.applications.saved_models`,
+which ``python -m`` of each module also runs
 (``sb3-fog-llm-score`` is ``sb3-fog llm-score``). ``export`` copies each finished run's ``config.yaml``,
 ``metrics.json`` and ``eval/evaluations.jsonl`` (not its model or checkpoints) to another folder,
 where ``report`` gives the same table and curves. ``eval``, given a model inside a run folder,
@@ -37,7 +38,9 @@ import json
 import sys
 from pathlib import Path
 
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
+from sb3_fog.applications.saved_models import main as evaluate_main
+from sb3_fog.evaluation.metrics import REGIONS
 from sb3_fog.experiments.builders import eval_seed
 from sb3_fog.experiments.checkpoints import CheckpointError
 from sb3_fog.experiments.config import ConfigError, load_yaml
@@ -52,9 +55,7 @@ from sb3_fog.experiments.report import ReportError, write_report
 from sb3_fog.experiments.runner import RunExistsError, train
 from sb3_fog.experiments.sweep import expand_sweep, is_sweep_file, run_status, run_sweep
 from sb3_fog.experiments.validation import budget_timesteps
-from sb3_fog.metrics import REGIONS
 from sb3_fog.registry import READY_SCORES
-from sb3_fog.saved_models import main as evaluate_main
 
 EXIT_USAGE = 2
 EXIT_FAILED_RUNS = 1
@@ -62,7 +63,7 @@ EXIT_FAILED_RUNS = 1
 #: Commands that are another module's command line: name -> (the module, whose ``main(argv, prog)``
 #: parses the rest of the arguments; the command's help in ``sb3-fog --help``).
 ROUTED: dict[str, tuple[str, str]] = {
-    "demo": ("sb3_fog.demo", "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)"),
+    "demo": ("sb3_fog.applications.demo", "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)"),
     "llm-score": ("sb3_fog.llm.__main__", "an LLM-written state score: generate it, check a saved one, print the prompt"),
     "dodont": ("sb3_fog.experiments.dodont_command", "DoDont: record do / don't demonstrations, train the instruction network"),
     "judge": ("sb3_fog.judge.__main__", "the human-judge kit: export, serve and tally a questionnaire"),

@@ -326,7 +326,7 @@ class EnvConfig:
 
 @dataclass
 class EvalConfig:
-    """Skill evaluation (:class:`sb3_fog.callbacks.SkillEvaluationCallback` during training, and a final one).
+    """Skill evaluation (:class:`sb3_fog.evaluation.callbacks.SkillEvaluationCallback` during training, and a final one).
 
     :param every: env steps between evaluations during training (0: only the final one).
     :param n_skills: evaluation skills (METRA: 48).

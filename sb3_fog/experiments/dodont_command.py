@@ -30,7 +30,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
 from sb3_fog.dodont.dodont import PAPER_LABEL_ACCURACY, judge_verdicts, relabel_pairs
 from sb3_fog.dodont.instruction import frame_pairs, pair_accuracy, save_instruction_network, train_instruction_network
 from sb3_fog.evaluation import record_demonstrations
@@ -53,7 +53,7 @@ def load_episodes(paths: str | Path | Sequence[str | Path], prefix: str = "episo
 
 
 def record(args: argparse.Namespace) -> dict:
-    from sb3_fog.saved_models import load_model, model_state_statistics
+    from sb3_fog.applications.saved_models import load_model, model_state_statistics
     from sb3_fog.wrappers import SkillEnv
 
     if (args.model is None) == (args.skill_dim is None):

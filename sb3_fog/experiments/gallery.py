@@ -20,8 +20,8 @@ skills of the page are those of the run's final evaluation. The page has
   48 skills by default, and those of the page's own skills, re-evaluated on this machine's CPU, with a
   note of why they differ where they do), and the figure of all its skills;
 * one card per evaluation skill: its animation (an H.264 MP4 played by ``<video autoplay loop muted>``,
-  or with ``format="gif"`` an animated GIF, rendered by :func:`sb3_fog.video.record_skill_video`), its trajectory (x-y, or x over time as in
-  :func:`sb3_fog.plotting.plot_skill_trajectories`; the axes are shared by all cards), the score
+  or with ``format="gif"`` an animated GIF, rendered by :func:`sb3_fog.evaluation.video.record_skill_video`), its trajectory (x-y, or x over time as in
+  :func:`sb3_fog.evaluation.plotting.plot_skill_trajectories`; the axes are shared by all cards), the score
   f(s) of each step (``info["score"]`` of :class:`sb3_fog.SkillEnv`, the config's score; 1 without
   one), with the skill vector as caption;
 * the run's curves: every scalar metric of ``eval/evaluations.jsonl`` over env steps, the final
@@ -62,20 +62,20 @@ from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 from stable_baselines3.common.base_class import BaseAlgorithm
 
+from sb3_fog.applications.saved_models import load_model
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.rendering import RenderingBackendError, configure_gl_backend
 from sb3_fog.envs.statistics import state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.metrics import is_flipped
+from sb3_fog.evaluation.plotting import evaluation_summary, plot_skill_trajectories, skill_colors
+from sb3_fog.evaluation.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
+from sb3_fog.evaluation.video import X264_PRESETS, RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
 from sb3_fog.experiments.builders import build_eval_env, build_score, eval_region, eval_seed
 from sb3_fog.experiments.config import ExperimentConfig
 from sb3_fog.experiments.runner import EVALUATIONS_FILE, METRICS_FILE, load_run_config
-from sb3_fog.metrics import is_flipped
-from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories, skill_colors
-from sb3_fog.reevaluation import WHY_THEY_DIFFER, cpu_name, differs
 from sb3_fog.registry import METHODS
-from sb3_fog.saved_models import load_model
 from sb3_fog.skills import DiscreteSkills, SkillSpace
-from sb3_fog.video import X264_PRESETS, RenderingUnavailable, make_render_env, record_skill_video, render_spec_of
 from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
 from sb3_fog.wrappers.access import skill_space_of
 
@@ -97,7 +97,7 @@ METRIC_ORDER = (
     "state_coverage", "flip_percentage", "upside_down_percentage", "region_share", "region_state_share",
     "safe_state_coverage", "task_coverage", "mean_score", "mean_max_abs_pitch", "mean_episode_length",
 )
-_COLOR_BAR = 4  # the skill-coloured bar sb3_fog.video puts above each frame
+_COLOR_BAR = 4  # the skill-coloured bar sb3_fog.evaluation.video puts above each frame
 _PLOT_DPI = 80
 
 
@@ -115,7 +115,7 @@ class AnimationSettings:
         so that frame and bar fill whole 16-pixel video blocks.
     :param format: ``"mp4"`` (H.264, a ``<video>``) or ``"gif"`` (an ``<img>``, several times the bytes).
     :param crf: H.264's constant rate factor of an MP4 (0 lossless to 51 worst; +6 about halves the bytes).
-    :param preset: x264's preset of an MP4 (:data:`sb3_fog.video.X264_PRESETS`; slower: fewer bytes).
+    :param preset: x264's preset of an MP4 (:data:`sb3_fog.evaluation.video.X264_PRESETS`; slower: fewer bytes).
     """
 
     frames: int = DEFAULT_FRAMES
@@ -215,7 +215,7 @@ def checked_model_path(model_path: str | Path) -> Path:
 
 
 def load_run_model(path: Path, config: ExperimentConfig) -> BaseAlgorithm:
-    """Load the model on the CPU as its config's method (:func:`sb3_fog.saved_models.load_model`: a
+    """Load the model on the CPU as its config's method (:func:`sb3_fog.applications.saved_models.load_model`: a
     file that records its class must hold the method's; an older one loads as the method's class).
 
     :param path: the model file.
@@ -453,7 +453,7 @@ def score_figure(scores: np.ndarray, color: str) -> str:
 
 
 def overview_figure(evaluation: SkillEvaluation, layout: StateLayout, discrete: bool) -> str:
-    """All the page's skills in one figure (:func:`sb3_fog.plotting.plot_skill_trajectories`), a PNG data URI."""
+    """All the page's skills in one figure (:func:`sb3_fog.evaluation.plotting.plot_skill_trajectories`), a PNG data URI."""
     figure = plot_skill_trajectories(evaluation, layout, title=evaluation_summary(evaluation), discrete=discrete)
     return png_uri(figure)
 
@@ -654,7 +654,7 @@ class PageContent:
     :param seed: the evaluation seed.
     :param discrete: one-hot skills.
     :param skill_space: the skills' space.
-    :param cpu: the CPU the page's skills were rolled out on (``""``: :func:`sb3_fog.reevaluation.cpu_name`).
+    :param cpu: the CPU the page's skills were rolled out on (``""``: :func:`sb3_fog.evaluation.reevaluation.cpu_name`).
     """
 
     config: ExperimentConfig
@@ -709,7 +709,7 @@ def comparison_note(content: PageContent) -> str | None:
     """Why the page's metrics differ from the run's, when they do (``None``: no run metrics, or the same).
 
     With the run's skills and seed the page repeats the run's final evaluation, and on the run's own
-    machine it gives the same numbers; another CPU can round differently (:mod:`sb3_fog.reevaluation`).
+    machine it gives the same numbers; another CPU can round differently (:mod:`sb3_fog.evaluation.reevaluation`).
     With other skills or another seed it is another measurement.
     """
     if not content.run_metrics:

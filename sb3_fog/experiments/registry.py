@@ -18,8 +18,8 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from sb3_fog.dodont import make_instruction_score
+from sb3_fog.evaluation.metrics import REGIONS
 from sb3_fog.experiments.config import ConfigError, ScoreConfig
-from sb3_fog.metrics import REGIONS
 from sb3_fog.registry import READY_SCORES
 from sb3_fog.scores import (
     CLIPScore,

@@ -36,8 +36,10 @@ from typing import Any
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_fog.callbacks import SkillEvaluationCallback
+from sb3_fog.applications.saved_models import load_model as load_saved_model
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.callbacks import SkillEvaluationCallback
+from sb3_fog.evaluation.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.experiments.builders import (
     build_eval_env,
     build_model,
@@ -70,8 +72,6 @@ from sb3_fog.experiments.resume import CheckpointWarning, load_newest, resume_ca
 from sb3_fog.experiments.sessions import SESSIONS_FILE, SessionLog, trained_steps
 from sb3_fog.experiments.validation import SEED_LIMIT, budget_timesteps, validate_config
 from sb3_fog.extras import MissingExtra, available
-from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
-from sb3_fog.saved_models import load_model as load_saved_model
 
 METRICS_FILE = "metrics.json"
 CONFIG_FILE = "config.yaml"

@@ -30,7 +30,7 @@ from typing import Any
 import torch as th
 
 import sb3_fog
-from sb3_fog.reevaluation import cpu_model
+from sb3_fog.evaluation.reevaluation import cpu_model
 
 SESSIONS_FILE = "sessions.jsonl"
 

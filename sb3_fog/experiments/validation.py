@@ -21,6 +21,7 @@ import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS, StateLayout
 from sb3_fog.envs.rendering import gl_errors_as_backend_errors
 from sb3_fog.envs.statistics import STATE_STATISTICS
+from sb3_fog.evaluation.metrics import named_region
 from sb3_fog.experiments.algo_checks import check_algorithm
 from sb3_fog.experiments.config import (
     ConfigError,
@@ -64,7 +65,6 @@ from sb3_fog.experiments.registry import (
     constructor_parameters,
     score_uses,
 )
-from sb3_fog.metrics import named_region
 from sb3_fog.registry import METHODS, method_names
 
 #: Names that become folder names: letters, digits and ``_ . + -``.

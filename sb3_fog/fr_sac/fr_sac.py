@@ -69,7 +69,7 @@ class FRSAC(SAC):
                          _init_setup_model=False, **kwargs)
         self.sample_policy_at_warmup = sample_policy_at_warmup
         self.terminal_on_timeout = terminal_on_timeout
-        #: saved with the model, so that its file loads as FR-SAC (sb3_fog.saved_models.load_model), not as SAC
+        #: saved with the model, so that its file loads as FR-SAC (sb3_fog.applications.saved_models.load_model), not as SAC
         self.algorithm_name = type(self).__name__
         if self.env is not None and not all(self.env.env_is_wrapped(ScoreReward)):
             raise TypeError("FR-SAC trains on the score as reward: wrap the env in sb3_fog.wrappers.ScoreReward(env, score)")

@@ -7,7 +7,7 @@ import json
 import threading
 from pathlib import Path
 
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
 from sb3_fog.judge import export_questionnaire, serve_questionnaire, tally
 from sb3_fog.judge.study import ANSWERS_FILE
 
@@ -39,7 +39,7 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
 
 
 def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    from sb3_fog.saved_models import load_model  # the class each file was saved with (FoG, METRA, ...)
+    from sb3_fog.applications.saved_models import load_model  # the class each file was saved with (FoG, METRA, ...)
 
     names = [name for name, _ in args.model]
     if len(names) != 2 or len(set(names)) != 2:

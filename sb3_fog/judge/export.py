@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 
 from sb3_fog.evaluation import Predictor
+from sb3_fog.evaluation.video import EnvSource, record_skill_video
 from sb3_fog.judge.page import render_page
 from sb3_fog.judge.study import ANSWERS_FILE, KEY_FILE, MEDIA_DIR, PAGE_FILE, PUBLIC_DIR, media_dir, page_path
 from sb3_fog.skills import SkillSpace
-from sb3_fog.video import EnvSource, record_skill_video
 
 _GIF_TRAILER = b";"
 #: The fewest bytes :func:`pad_gif` adds: a comment of 3 bytes, or of 5 and more.
@@ -66,7 +66,7 @@ def export_questionnaire(
 
     :param models: exactly two models by name, e.g. ``{"FoG": fog, "METRA": metra}``.
     :param env_source: what renders the videos (an env id, a spec or a factory, as
-        :func:`sb3_fog.video.record_skill_video` takes).
+        :func:`sb3_fog.evaluation.video.record_skill_video` takes).
     :param out: the study's folder.
     :param intention: the adjective or phrase asked about ("twisted", "running").
     :param n_pairs: pairs (the paper: 10 skills of each method, paired at random).

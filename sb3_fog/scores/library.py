@@ -123,7 +123,7 @@ def halfcheetah_is_upright(state: np.ndarray, pitch_dim: int = HALFCHEETAH_PITCH
     The variant of the paper's threshold that wraps the angle (``|wrapped angle| <= pi/2``): after a
     full roll the body is upright again and the score gives the reward back, so rolling through
     costs only the steps spent upside down. It is also the flip metric's test
-    (:func:`sb3_fog.metrics.is_flipped`).
+    (:func:`sb3_fog.evaluation.metrics.is_flipped`).
 
     :param pitch_dim: where the state keeps the pitch (2 in ``sb3_fog/HalfCheetah-v0``).
     """

@@ -9,7 +9,7 @@ id                             observation                      episode   true s
 
 Both envs wrap gymnasium-robotics' ``KitchenEnv`` with all seven tasks (:data:`KITCHEN_TASKS`), never
 terminate and repeat each action twice. METRA's Kitchen runs 50-step episodes and measures how many
-of the tasks its skills achieve (:func:`sb3_fog.metrics.kitchen_task_coverage`); the end effector's
+of the tasks its skills achieve (:func:`sb3_fog.evaluation.metrics.kitchen_task_coverage`); the end effector's
 x-y (:data:`KITCHEN_LAYOUTS`) is for plots: its reach is about a metre, so a state coverage in 1x1 m
 cells says little here.
 

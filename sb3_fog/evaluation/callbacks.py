@@ -14,11 +14,11 @@ from stable_baselines3.common.logger import Figure
 
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.statistics import check_same_state_normalization, state_normalization_of
-from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.metrics import Region
+from sb3_fog.evaluation.plotting import evaluation_summary, plot_skill_trajectories
+from sb3_fog.evaluation.rollouts import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.video import VIDEO_SUFFIXES, EnvSource, RenderingUnavailable, record_skill_video, render_spec_of
 from sb3_fog.extras import MissingExtra, available
-from sb3_fog.metrics import Region
-from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
-from sb3_fog.video import VIDEO_SUFFIXES, EnvSource, RenderingUnavailable, record_skill_video, render_spec_of
 from sb3_fog.wrappers.access import is_skill_env, pass_task_reward, skill_space_of
 
 # A figure goes to TensorBoard only: the text formats cannot hold it.
@@ -54,7 +54,7 @@ class SkillEvaluationCallback(BaseCallback):
 
     They go to SB3's logger (so to TensorBoard, CSV, ... as configured) and, with the number of env
     steps, as one JSON line per evaluation to ``log_dir/evaluations.jsonl``. The trajectory figure
-    (:func:`sb3_fog.plotting.plot_skill_trajectories`) goes to the logger as ``eval/skills``
+    (:func:`sb3_fog.evaluation.plotting.plot_skill_trajectories`) goes to the logger as ``eval/skills``
     (TensorBoard only) and to ``log_dir/skills_{num_timesteps}.png``. With ``video_freq > 0`` a video
     of the first ``video_skills`` evaluation skills is written to
     ``log_dir/skills_{num_timesteps}.mp4`` (or ``.gif``) every ``video_freq`` env steps; an env
@@ -81,7 +81,7 @@ class SkillEvaluationCallback(BaseCallback):
     :param video_freq: env steps between videos (multiples of it, as ``eval_freq``); 0 for none.
     :param video_skills: skills in each video.
     :param video_env: what renders the videos: an env id, :class:`EnvSpec` or factory (see
-        :func:`sb3_fog.video.record_skill_video`); by default the eval env's base env with its
+        :func:`sb3_fog.evaluation.video.record_skill_video`); by default the eval env's base env with its
         time limit, made with ``render_mode="rgb_array"``.
     :param video_suffix: ``".mp4"`` (needs imageio-ffmpeg, the ``report`` extra; without it: ``".gif"``,
         with a warning) or ``".gif"``.

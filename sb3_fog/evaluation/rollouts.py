@@ -1,6 +1,6 @@
 """Roll out evaluation skills of a model in memory and measure them (METRA: 48 deterministic skills).
 
-For saved model files (loading, the `sb3-fog eval` command line) see :mod:`sb3_fog.saved_models`.
+For saved model files (loading, the `sb3-fog eval` command line) see :mod:`sb3_fog.applications.saved_models`.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ import numpy as np
 
 from sb3_fog.envs import StateLayout, layout_of
 from sb3_fog.envs.statistics import check_same_state_normalization
-from sb3_fog.info_keys import RAW_OBSERVATION, raw_observation_of, score_of, task_reward_of
-from sb3_fog.metrics import (
+from sb3_fog.evaluation.metrics import (
     Region,
     flip_percentage,
     kitchen_task_coverage,
@@ -25,6 +24,7 @@ from sb3_fog.metrics import (
     state_coverage,
     upside_down_percentage,
 )
+from sb3_fog.info_keys import RAW_OBSERVATION, raw_observation_of, score_of, task_reward_of
 from sb3_fog.phi import MetraPhi
 from sb3_fog.phi_training import attach_phi
 from sb3_fog.wrappers.access import computes_intrinsic_reward, set_skill, skill_space_of
@@ -48,7 +48,7 @@ class SkillTrajectory:
 
 @dataclass
 class SkillEvaluation:
-    """Metrics of a set of evaluation rollouts (definitions in :mod:`sb3_fog.metrics`)."""
+    """Metrics of a set of evaluation rollouts (definitions in :mod:`sb3_fog.evaluation.metrics`)."""
 
     trajectories: list[SkillTrajectory]
     state_coverage: int

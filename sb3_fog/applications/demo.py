@@ -1,6 +1,6 @@
 """A short demo on the embedded point environment: METRA vs FoG ("stay north") vs random actions.
 
-Run ``sb3-fog demo`` (or ``./run.sh demo``; ``python -m sb3_fog.demo`` is the same). It trains METRA
+Run ``sb3-fog demo`` (or ``./run.sh demo``; ``python -m sb3_fog.applications.demo`` is the same). It trains METRA
 and FoG with a "stay in the north half" score on ``sb3_fog/PointNav-v0``, evaluates 48 deterministic
 skills of each and of a random policy, prints state coverage and the share of coverage in the north,
 and writes a figure of the skills' trajectories to ``demo_skills.png``.
@@ -9,7 +9,7 @@ and writes a figure of the skills' trajectories to ``demo_skills.png``.
 committed under ``models/`` (METRA and FoG, "do not flip over") as their runs' configs say, prints
 their flips and coverage, and draws their skills side by side (``halfcheetah_skills.png``). That is a
 re-evaluation: each line and panel names the CPU it ran on and what the run recorded in its
-``metrics.json``, which another CPU need not give again (:mod:`sb3_fog.reevaluation`).
+``metrics.json``, which another CPU need not give again (:mod:`sb3_fog.evaluation.reevaluation`).
 """
 
 from __future__ import annotations
@@ -25,16 +25,16 @@ import torch as th
 
 from sb3_fog.envs import LAYOUTS, POINT_ID
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.plotting import plot_skill_trajectories
+from sb3_fog.evaluation.reevaluation import cpu_name, recorded_metrics, reevaluation_label
 from sb3_fog.fog import FoG
 from sb3_fog.metra import METRA
-from sb3_fog.plotting import plot_skill_trajectories
-from sb3_fog.reevaluation import cpu_name, recorded_metrics, reevaluation_label
 from sb3_fog.scores import point_north
 from sb3_fog.wrappers import FoGWrapper
 
 METHODS = ("random", "metra", "fog")
 #: The committed trained models (a run folder each: model.zip, config.yaml, metrics.json, eval/).
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 #: The models ``--pretrained`` shows, in the order of the figure's panels.
 PRETRAINED = ("halfcheetah_noflip_metra", "halfcheetah_noflip_fog")
 
@@ -121,14 +121,14 @@ def show_pretrained(out: str, models_dir: Path = MODELS_DIR) -> list[tuple[str, 
     from matplotlib.figure import Figure
 
     from sb3_fog.envs import HALFCHEETAH_ID
-    from sb3_fog.plotting import evaluation_summary
+    from sb3_fog.evaluation.plotting import evaluation_summary
 
     results = [evaluate_pretrained(name, models_dir) for name in PRETRAINED]
     cpu = cpu_name()
     figure = Figure(figsize=(6.0 * len(results), 5.4))
     FigureCanvasAgg(figure)
     for index, (name, (label, evaluation)) in enumerate(zip(PRETRAINED, results, strict=True)):
-        # A re-evaluation: on a CPU other than the run's its numbers may differ (sb3_fog.reevaluation).
+        # A re-evaluation: on a CPU other than the run's its numbers may differ (sb3_fog.evaluation.reevaluation).
         again = reevaluation_label(evaluation.metrics(), recorded_metrics(models_dir / name), cpu)
         print(
             f"{label}: flips {evaluation.flip_percentage:5.1f}% of {len(evaluation.trajectories)} skills, "
@@ -144,7 +144,7 @@ def show_pretrained(out: str, models_dir: Path = MODELS_DIR) -> list[tuple[str, 
 
 
 def main(argv: list[str] | None = None, prog: str = "sb3-fog demo") -> None:
-    """Entry point of ``sb3-fog demo`` (and ``python -m sb3_fog.demo``).
+    """Entry point of ``sb3-fog demo`` (and ``python -m sb3_fog.applications.demo``).
 
     :param argv: the arguments (default: ``sys.argv[1:]``).
     :param prog: the command's name in its usage and messages.
@@ -175,4 +175,4 @@ def main(argv: list[str] | None = None, prog: str = "sb3-fog demo") -> None:
 
 
 if __name__ == "__main__":
-    main(prog="python -m sb3_fog.demo")
+    main(prog="python -m sb3_fog.applications.demo")

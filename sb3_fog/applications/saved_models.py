@@ -2,7 +2,7 @@
 eval`` command line): metrics, a figure of its skills and a video. The library's evaluation, for a
 model in memory, is :mod:`sb3_fog.evaluation` (:func:`sb3_fog.evaluate_skills`).
 
-Usage (``python -m sb3_fog.saved_models`` is the same, except that ``sb3-fog eval`` reads the
+Usage (``python -m sb3_fog.applications.saved_models`` is the same, except that ``sb3-fog eval`` reads the
 arguments left out from the run's config when the model lies in a run folder)::
 
     sb3-fog eval fog_halfcheetah.zip --env sb3_fog/HalfCheetah-v0 --out eval/
@@ -15,10 +15,10 @@ deterministic evaluation skills (:func:`sb3_fog.evaluate_skills`) and writes to 
 * ``metrics.json``: ``{"metrics": {...}, "settings": {...}}``; the metrics are those of
   :class:`sb3_fog.SkillEvaluation` (state coverage; flip percentage where the body has a pitch;
   region share and safe state coverage with ``--region``; mean score; mean episode length);
-* ``skills.png``: :func:`sb3_fog.plotting.plot_skill_trajectories`, titled with the method, env
+* ``skills.png``: :func:`sb3_fog.evaluation.plotting.plot_skill_trajectories`, titled with the method, env
   steps, env, coverage, flips and the CPU it ran on (:func:`figure_title`);
 * ``skills.mp4`` (or ``.gif``): the first ``--video-skills`` evaluation rollouts side by side
-  (:func:`sb3_fog.video.record_skill_video`), each tile labelled ``skill i``; skipped, with a message, for envs that cannot render
+  (:func:`sb3_fog.evaluation.video.record_skill_video`), each tile labelled ``skill i``; skipped, with a message, for envs that cannot render
   ``rgb_array`` frames (the point env). ``metrics.json`` is written before it: a GL backend that
   cannot start (``RenderingBackendError``, one line on stderr, exit status 1) leaves the metrics.
 
@@ -43,16 +43,17 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
 from sb3_fog.envs import layout_of
 from sb3_fog.envs.rendering import make_env
 from sb3_fog.envs.statistics import StateStatistics, preset_statistics, state_normalization_of
 from sb3_fog.evaluation import SkillEvaluation, evaluate_skills
+from sb3_fog.evaluation.metrics import REGIONS, named_region
+from sb3_fog.evaluation.plotting import evaluation_summary, plot_skill_trajectories
+from sb3_fog.evaluation.reevaluation import cpu_name
+from sb3_fog.evaluation.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.extras import MissingExtra, available
 from sb3_fog.fr_sac import FRSAC
-from sb3_fog.metrics import REGIONS, named_region
-from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
-from sb3_fog.reevaluation import cpu_name
 from sb3_fog.registry import (
     METHODS,
     READY_SCORES,
@@ -62,7 +63,6 @@ from sb3_fog.registry import (
     method_spec,
 )
 from sb3_fog.skills import SkillSpace, make_skill_space
-from sb3_fog.video import RenderingUnavailable, record_skill_video, registered_spec, render_spec_of
 from sb3_fog.wrappers import SkillEnv, SkillFreeObservation
 from sb3_fog.wrappers.access import skill_space_of
 
@@ -295,7 +295,7 @@ def evaluate_saved_model(
             "max_episode_steps": max_episode_steps,
             "seed": seed,
             "state_normalization": None if statistics is None else "normalised (fixed statistics)",
-            # another CPU can round differently and end a skill or two otherwise (sb3_fog.reevaluation)
+            # another CPU can round differently and end a skill or two otherwise (sb3_fog.evaluation.reevaluation)
             "cpu": cpu,
         },
         "files": files,
@@ -318,12 +318,12 @@ def figure_title(model: BaseAlgorithm, env_id: str, evaluation: SkillEvaluation,
 
     Three lines, e.g. ``FoG, 3,200,000 steps, sb3_fog/HalfCheetah-v0`` / ``48 skills, coverage 66
     cells, flipped 12.5%`` / ``evaluated on AMD EPYC`` (as the demo's panels say method, steps and
-    metrics; the CPU because another one can round differently, :mod:`sb3_fog.reevaluation`).
+    metrics; the CPU because another one can round differently, :mod:`sb3_fog.evaluation.reevaluation`).
 
     :param model: the evaluated model (its class names the method: METRA+ loads as FoG).
     :param env_id: the env it was evaluated on.
     :param evaluation: the evaluation drawn.
-    :param cpu: the CPU it ran on (:func:`sb3_fog.reevaluation.cpu_name`).
+    :param cpu: the CPU it ran on (:func:`sb3_fog.evaluation.reevaluation.cpu_name`).
     """
     return (
         f"{type(model).__name__}, {int(model.num_timesteps):,} steps, {env_id}\n"
@@ -402,4 +402,4 @@ def main(argv: list[str] | None = None, prog: str = "sb3-fog eval") -> None:
 
 
 if __name__ == "__main__":
-    main(prog="python -m sb3_fog.saved_models")
+    main(prog="python -m sb3_fog.applications.saved_models")

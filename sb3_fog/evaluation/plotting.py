@@ -8,7 +8,7 @@
 
 Colours follow the skill: continuous skills by the direction angle of their first two dimensions
 (``hsv``, so that neighbouring directions look alike), discrete skills by their index (a qualitative
-colormap). :func:`skill_colors` gives the same colours to the videos of :mod:`sb3_fog.video`.
+colormap). :func:`skill_colors` gives the same colours to the videos of :mod:`sb3_fog.evaluation.video`.
 
 The figures are built on matplotlib's Agg canvas directly, never through ``pyplot``: no window
 opens, and the backend of a user's interactive session is left alone.
@@ -25,8 +25,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from sb3_fog.envs import StateLayout
-from sb3_fog.evaluation import SkillEvaluation
-from sb3_fog.metrics import is_flipped
+from sb3_fog.evaluation.metrics import is_flipped
+from sb3_fog.evaluation.rollouts import SkillEvaluation
 
 
 def is_one_hot(skills: np.ndarray) -> bool:

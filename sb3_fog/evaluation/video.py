@@ -4,7 +4,7 @@ Each skill gets its own render env, and all of them step in lockstep: frame ``t`
 a grid of frame ``t`` of every skill (up to 2 columns: 4 skills make a 2 x 2 grid), so the skills
 can be compared at a glance and only one frame per skill is held in memory. A skill whose episode
 ends early holds its last frame. A bar above each tile has the skill's colour in
-:func:`sb3_fog.plotting.plot_skill_trajectories`; with ``labels`` each tile also carries a text
+:func:`sb3_fog.evaluation.plotting.plot_skill_trajectories`; with ``labels`` each tile also carries a text
 in its corner (``sb3-fog eval`` writes ``skill i``, the rollout's index in its ``metrics.json``). Episode ``i`` is reset with seed ``seed + i``
 as in :func:`sb3_fog.evaluate_skills`, so with the same seed and skills (the first ``k``
 evaluation skills) the video shows the first ``k`` evaluated rollouts.
@@ -34,9 +34,9 @@ from gymnasium.wrappers import TimeLimit
 
 from sb3_fog.envs.rendering import backend_failure, configure_gl_backend, load_triton_before_gl, make_env
 from sb3_fog.envs.statistics import StateStatistics
-from sb3_fog.evaluation import Predictor
+from sb3_fog.evaluation.plotting import skill_colors
+from sb3_fog.evaluation.rollouts import Predictor
 from sb3_fog.extras import require
-from sb3_fog.plotting import skill_colors
 from sb3_fog.skills import DiscreteSkills, SkillSpace
 from sb3_fog.wrappers import SkillEnv
 from sb3_fog.wrappers.access import is_skill_env, pass_task_reward, set_skill, skill_space_of

@@ -20,10 +20,10 @@ EXIT_FAILED = 1
 def runtime_errors() -> tuple[type[BaseException], ...]:
     """The error classes :func:`reported_errors` turns into one line (imported when one is raised)."""
     from sb3_fog.envs.rendering import RenderingBackendError
+    from sb3_fog.evaluation.video import RenderingUnavailable
     from sb3_fog.extras import MissingExtra
     from sb3_fog.scores.base import ScoreError
     from sb3_fog.scores.clip import CLIPWeightsError
-    from sb3_fog.video import RenderingUnavailable
 
     errors: tuple[type[BaseException], ...] = (
         ScoreError, CLIPWeightsError, RenderingUnavailable, RenderingBackendError, MissingExtra

@@ -2,7 +2,7 @@
 
 Every notebook starts with::
 
-    from sb3_fog.notebook import setup_notebook
+    from sb3_fog.applications.notebook import setup_notebook
 
     nb = setup_notebook()
 
@@ -70,7 +70,7 @@ class Notebook:
 
     @staticmethod
     def show_gif(path_or_bytes: str | Path | bytes) -> Any:
-        """A GIF (a file or its bytes, e.g. from :func:`sb3_fog.video.record_skill_video`) inline.
+        """A GIF (a file or its bytes, e.g. from :func:`sb3_fog.evaluation.video.record_skill_video`) inline.
 
         The bytes are embedded in the notebook: keep animations small (a few hundred kB).
         """
