@@ -149,3 +149,25 @@ def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
     with pytest.raises(ValueError, match="a label per recorded skill"):
         record_skill_video(None, "sb3_fog/HalfCheetah-v0", np.eye(4, dtype=np.float32)[:2], "x.gif", labels=["one"],
                            skill_space=make_skill_space(4))
+
+
+def test_the_committed_models_pickle_only_core_modules():
+    """A saved model names the modules of what it pickles (the method, policy, replay buffer, skill space,
+    state statistics): all of them the core's, so moving the modules of the evaluation and application
+    layers (sb3_fog.evaluation, sb3_fog.applications) leaves every saved file loading as it was."""
+    import base64
+    import re
+    import zipfile
+    from pathlib import Path
+
+    models = sorted((Path(__file__).resolve().parents[1] / "models").glob("*/model.zip"))
+    assert models
+    above_the_core = ("evaluation", "applications", "experiments", "judge", "llm", "__main__")
+    for path in models:
+        with zipfile.ZipFile(path) as archive:
+            data = archive.read("data").decode()
+            blobs = [archive.read(name) for name in archive.namelist()]
+        blobs += [base64.b64decode(blob) for blob in re.findall(r'":serialized:": "([^"]+)"', data)]
+        named = {name.decode() for blob in blobs for name in re.findall(rb"sb3_fog(?:\.\w+)+", blob)}
+        assert "sb3_fog.buffers" in named, (path, named)  # it sees the pickled classes' modules
+        assert not [name for name in named if name.split(".")[1] in above_the_core], (path, named)
