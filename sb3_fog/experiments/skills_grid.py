@@ -6,7 +6,7 @@ reset seed: :func:`sb3_fog.experiments.runner.evaluate_run_folder`), so methods 
 seed are compared on the same starts. On 2-D positions every panel shares the same axes and the
 evaluation's region is shaded where it is a half-plane (north, south, east, west). On the CPU the run
 trained on, the panels are the run's own final skills; on another CPU a skill or two may end
-otherwise (:mod:`sb3_fog.reevaluation`).
+otherwise (:mod:`sb3_fog.evaluation.reevaluation`).
 
     sb3-fog report runs/pixel_point_north --skills     # writes skills.png beside report.md
 """
@@ -20,9 +20,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from sb3_fog.evaluation.plotting import evaluation_summary, plot_skill_trajectories
 from sb3_fog.experiments.env_section import state_layout
 from sb3_fog.experiments.runner import evaluate_run_folder
-from sb3_fog.plotting import evaluation_summary, plot_skill_trajectories
 
 #: One panel: the seed, the run folder, its config and the re-evaluation.
 Panel = tuple[int, Path, Any, Any]
