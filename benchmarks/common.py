@@ -35,8 +35,19 @@ if TYPE_CHECKING:
     from sb3_fog.scores import Score
 
 __all__ = [
-    "EPISODE", "EPOCH", "RESULTS", "TRAJECTORIES", "build_halfcheetah", "build_timing_model", "cpu_model", "load_average",
-    "learn_chunk", "machine", "median_rates", "timed_chunks", "write_json",
+    "EPISODE",
+    "EPOCH",
+    "RESULTS",
+    "TRAJECTORIES",
+    "build_halfcheetah",
+    "build_timing_model",
+    "cpu_model",
+    "load_average",
+    "learn_chunk",
+    "machine",
+    "median_rates",
+    "timed_chunks",
+    "write_json",
 ]
 
 #: Where the results files go (``benchmarks/results/``).
@@ -93,11 +104,18 @@ def build_halfcheetah(
     vectorize = n_envs > 1 if vectorize is None else vectorize
     train_freq = (EPOCH // n_envs, "step") if n_envs > 1 else (TRAJECTORIES, "episode")
     schedule: dict[str, Any] = {
-        "learning_starts": learning_starts, "batch_size": 256, "train_freq": train_freq, "gradient_steps": 50,
-        "learning_rate": 1e-4, "seed": seed, "device": "cpu", "policy_kwargs": policy_kwargs,
+        "learning_starts": learning_starts,
+        "batch_size": 256,
+        "train_freq": train_freq,
+        "gradient_steps": 50,
+        "learning_rate": 1e-4,
+        "seed": seed,
+        "device": "cpu",
+        "policy_kwargs": policy_kwargs,
     }
 
     if method == "sac":
+
         def make() -> gym.Env:
             return gym.make(HALFCHEETAH_ID)
     else:
@@ -124,15 +142,32 @@ def build_halfcheetah(
     return model
 
 
-def build_timing_model(method: str, width: int, n_envs: int, seed: int, learning_starts: int = 10_000,
-                       bf16: bool = False, plain_adam: bool = False) -> METRA | FoG:
+def build_timing_model(
+    method: str,
+    width: int,
+    n_envs: int,
+    seed: int,
+    learning_starts: int = 10_000,
+    bf16: bool = False,
+    plain_adam: bool = False,
+) -> METRA | FoG:
     """The model the step timings and the bit-identity check use: METRA, or FoG with the paper's
     HalfCheetah score at N = 2; 16-D skills, preset state normalisation (``metra_epoch_timing.py``,
     ``parameter_hash.py``, ``step_floor.py``)."""
     score = halfcheetah_front_tip_upright() if method == "fog" else None
-    return build_halfcheetah(method, width, n_envs=n_envs, skill_dim=16, score=score, score_every=2,
-                             state_normalization="preset", learning_starts=learning_starts, seed=seed, bf16=bf16,
-                             plain_adam=plain_adam)
+    return build_halfcheetah(
+        method,
+        width,
+        n_envs=n_envs,
+        skill_dim=16,
+        score=score,
+        score_every=2,
+        state_normalization="preset",
+        learning_starts=learning_starts,
+        seed=seed,
+        bf16=bf16,
+        plain_adam=plain_adam,
+    )
 
 
 def cpu_model() -> str:
@@ -184,10 +219,12 @@ def timed_chunks(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[
 
 def learn_chunk(model: Any, steps: int) -> Callable[[], float]:
     """A run for :func:`timed_chunks`: ``model.learn(steps)`` on from where it stopped; the units are env steps."""
+
     def run() -> float:
         start_steps = model.num_timesteps
         model.learn(steps, reset_num_timesteps=False)
         return model.num_timesteps - start_steps
+
     return run
 
 

@@ -38,8 +38,13 @@ RESULTS = Path(__file__).parent / "results" / "downstream_controller.jsonl"
 
 
 def make_task(model, statistics, time_left: bool) -> SkillSelection:
-    return SkillSelection(GoalReaching(gym.make(HALFCHEETAH_ID)), skill_policy=model, every=50,
-                          state_normalization=statistics, time_left=time_left)
+    return SkillSelection(
+        GoalReaching(gym.make(HALFCHEETAH_ID)),
+        skill_policy=model,
+        every=50,
+        state_normalization=statistics,
+        time_left=time_left,
+    )
 
 
 def success_rate(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> float:
@@ -70,20 +75,39 @@ def rollouts(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> 
     return shown
 
 
-def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool,
-        ent_coef: str, show: int) -> dict:
+def run(
+    name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool, ent_coef: str, show: int
+) -> dict:
     model = load_model(path)
     statistics = getattr(model, "state_normalization", None) or (preset_statistics(HALFCHEETAH_ID) if preset else None)
     env = make_task(model, statistics, time_left)
     started = time.perf_counter()
-    controller = SAC("MlpPolicy", env, learning_starts=200, policy_kwargs={"net_arch": [256, 256]}, seed=seed,
-                     ent_coef=ent_coef if ent_coef.startswith("auto") else float(ent_coef), device="cpu", verbose=0)
+    controller = SAC(
+        "MlpPolicy",
+        env,
+        learning_starts=200,
+        policy_kwargs={"net_arch": [256, 256]},
+        seed=seed,
+        ent_coef=ent_coef if ent_coef.startswith("auto") else float(ent_coef),
+        device="cpu",
+        verbose=0,
+    )
     before = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
     controller.learn(steps)
     after = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
-    row = {"skills": name, "model": path, "seed": seed, "controller_steps": steps, "env_steps_per_choice": 50,
-           "time_left": time_left, "ent_coef": ent_coef, "success_before_training": before, "success_rate": after,
-           "eval_episodes": eval_episodes, "minutes": (time.perf_counter() - started) / 60}
+    row = {
+        "skills": name,
+        "model": path,
+        "seed": seed,
+        "controller_steps": steps,
+        "env_steps_per_choice": 50,
+        "time_left": time_left,
+        "ent_coef": ent_coef,
+        "success_before_training": before,
+        "success_rate": after,
+        "eval_episodes": eval_episodes,
+        "minutes": (time.perf_counter() - started) / 60,
+    }
     if show:
         row["rollouts"] = rollouts(controller, make_task(model, statistics, time_left), show, seed=10_000)
     return row
@@ -91,9 +115,12 @@ def run(name: str, path: str, seed: int, steps: int, eval_episodes: int, preset:
 
 def summary() -> None:
     rows = [json.loads(line) for line in RESULTS.read_text().splitlines() if line.strip()]
-    print("| skills | time left seen | entropy coefficient | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
-          "| untrained controller |")
+    print(
+        "| skills | time left seen | entropy coefficient | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
+        "| untrained controller |"
+    )
     print("|---|---|---|---:|---:|---|---|---|")
+
     def group(row: dict) -> tuple:
         # rows of the first try (before SkillSelection's time_left) have no "time_left": it was off
         return row["skills"], row.get("time_left", False), row.get("ent_coef", "auto"), row["controller_steps"]
@@ -105,8 +132,10 @@ def summary() -> None:
         before = np.array([row["success_before_training"] for row in picked]) * 100
         seeds = ",".join(str(row["seed"]) for row in picked)
         models = len({row["model"] for row in picked})
-        print(f"| {name} | {'yes' if time_left else 'no'} | {ent_coef} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
-              f"| {before.mean():.1f}% |")
+        print(
+            f"| {name} | {'yes' if time_left else 'no'} | {ent_coef} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
+            f"| {before.mean():.1f}% |"
+        )
 
 
 def main() -> None:
@@ -115,13 +144,22 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--steps", type=int, default=3000, help="controller steps (skill choices) per controller")
     parser.add_argument("--eval-episodes", type=int, default=50)
-    parser.add_argument("--preset", action="store_true",
-                        help="the models saw preset-normalised states but do not store their statistics")
-    parser.add_argument("--no-time-left", action="store_true",
-                        help="the paper's [state, goal] observation, time-limit truncations bootstrapped (the first try)")
+    parser.add_argument(
+        "--preset", action="store_true", help="the models saw preset-normalised states but do not store their statistics"
+    )
+    parser.add_argument(
+        "--no-time-left",
+        action="store_true",
+        help="the paper's [state, goal] observation, time-limit truncations bootstrapped (the first try)",
+    )
     parser.add_argument("--ent-coef", default="auto", help="SAC's entropy coefficient: auto (SB3's default) or a number")
-    parser.add_argument("--show-rollouts", type=int, default=0, metavar="N",
-                        help="record the goal and the x after each choice of the first N eval goals")
+    parser.add_argument(
+        "--show-rollouts",
+        type=int,
+        default=0,
+        metavar="N",
+        help="record the goal and the x after each choice of the first N eval goals",
+    )
     parser.add_argument("--summary", action="store_true")
     args = parser.parse_args()
     if args.summary:
@@ -130,8 +168,17 @@ def main() -> None:
     th.set_num_threads(1)
     for seed in args.seeds:
         for name, path in args.model:
-            row = run(name, path, seed, args.steps, args.eval_episodes, args.preset, not args.no_time_left,
-                      args.ent_coef, args.show_rollouts)
+            row = run(
+                name,
+                path,
+                seed,
+                args.steps,
+                args.eval_episodes,
+                args.preset,
+                not args.no_time_left,
+                args.ent_coef,
+                args.show_rollouts,
+            )
             RESULTS.parent.mkdir(exist_ok=True)
             with RESULTS.open("a") as file:
                 file.write(json.dumps(row) + "\n")

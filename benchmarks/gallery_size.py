@@ -37,8 +37,15 @@ from PIL import Image, ImageSequence
 import sb3_fog.evaluation.video as video
 from sb3_fog.experiments.gallery import AnimationSettings, build_gallery
 
-MP4_SETTINGS = ((17, "medium"), (20, "medium"), (23, "medium"), (26, "medium"), (20, "veryslow"), (23, "veryslow"),
-                (25, "veryslow"))
+MP4_SETTINGS = (
+    (17, "medium"),
+    (20, "medium"),
+    (23, "medium"),
+    (26, "medium"),
+    (20, "veryslow"),
+    (23, "veryslow"),
+    (25, "veryslow"),
+)
 VP9_CRFS = (36, 42)
 WEBP_QUALITIES = (40, 60, 80)
 
@@ -108,8 +115,16 @@ def encode_library(frames: np.ndarray, path: Path, fps: float, crf: int, preset:
 
 def encode_vp9(frames: np.ndarray, path: Path, fps: float, crf: int) -> None:
     """``frames`` as VP9 WebM in constant quality mode (``-b:v 0``)."""
-    writer = imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libvpx-vp9", quality=None,
-                                pixelformat="yuv420p", output_params=["-crf", str(crf), "-b:v", "0"])
+    writer = imageio.get_writer(
+        path,
+        format="FFMPEG",
+        mode="I",
+        fps=fps,
+        codec="libvpx-vp9",
+        quality=None,
+        pixelformat="yuv420p",
+        output_params=["-crf", str(crf), "-b:v", "0"],
+    )
     for frame in frames:
         writer.append_data(frame)
     writer.close()
@@ -118,19 +133,36 @@ def encode_vp9(frames: np.ndarray, path: Path, fps: float, crf: int) -> None:
 def encode_webp(frames: np.ndarray, path: Path, fps: float, quality: int) -> None:
     """``frames`` as a lossy animated WebP (Pillow, libwebp), looping forever."""
     images = [Image.fromarray(frame) for frame in frames]
-    images[0].save(path, format="WEBP", save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0,
-                   quality=quality, method=6)
+    images[0].save(
+        path,
+        format="WEBP",
+        save_all=True,
+        append_images=images[1:],
+        duration=round(1000 / fps),
+        loop=0,
+        quality=quality,
+        method=6,
+    )
 
 
 def candidates() -> list[tuple[str, str, Callable[[np.ndarray, Path, float], None], Callable[[Path, float], np.ndarray]]]:
     """``(name, suffix, encode, decode)`` of every format and setting measured."""
     rows: list[tuple[str, str, Callable[[np.ndarray, Path, float], None], Callable[[Path, float], np.ndarray]]] = [
-        ("gif", ".gif", lambda f, p, fps: encode_library(f, p, fps, video.DEFAULT_CRF, video.DEFAULT_PRESET), read_pillow)]
-    rows += [(f"mp4 h264 crf {crf} {preset}", ".mp4",
-              lambda f, p, fps, crf=crf, preset=preset: encode_library(f, p, fps, crf, preset), read_ffmpeg)
-             for crf, preset in MP4_SETTINGS]
-    rows += [(f"webm vp9 crf {crf}", ".webm", lambda f, p, fps, crf=crf: encode_vp9(f, p, fps, crf), read_ffmpeg)
-             for crf in VP9_CRFS]
+        ("gif", ".gif", lambda f, p, fps: encode_library(f, p, fps, video.DEFAULT_CRF, video.DEFAULT_PRESET), read_pillow)
+    ]
+    rows += [
+        (
+            f"mp4 h264 crf {crf} {preset}",
+            ".mp4",
+            lambda f, p, fps, crf=crf, preset=preset: encode_library(f, p, fps, crf, preset),
+            read_ffmpeg,
+        )
+        for crf, preset in MP4_SETTINGS
+    ]
+    rows += [
+        (f"webm vp9 crf {crf}", ".webm", lambda f, p, fps, crf=crf: encode_vp9(f, p, fps, crf), read_ffmpeg)
+        for crf in VP9_CRFS
+    ]
     rows += [(f"webp q {q}", ".webp", lambda f, p, fps, q=q: encode_webp(f, p, fps, q), read_pillow) for q in WEBP_QUALITIES]
     return rows
 
@@ -158,12 +190,23 @@ def measure_formats(model: str, n_skills: int, fps: float) -> dict[str, Any]:
                 decoded = decode(path, fps)
                 errors.append(psnr(decoded, frames))
                 luma_errors.append(psnr(decoded, frames, luma=True))
-            results[name] = {"bytes_per_skill": float(np.mean(sizes)), "psnr_rgb_db": float(np.mean(errors)),
-                             "psnr_luma_db": float(np.mean(luma_errors)), "encode_s_per_skill": float(np.mean(seconds))}
-            print(f"{name:26s} {np.mean(sizes) / 1e3:6.1f} kB  RGB {np.mean(errors):4.1f} dB  "
-                  f"luma {np.mean(luma_errors):4.1f} dB  {np.mean(seconds):.2f} s")
-    return {"skills": n_skills, "frames_per_skill": len(clips[0]), "frame_size": list(clips[0].shape[1:3][::-1]),
-            "fps": fps, "by_format": results}
+            results[name] = {
+                "bytes_per_skill": float(np.mean(sizes)),
+                "psnr_rgb_db": float(np.mean(errors)),
+                "psnr_luma_db": float(np.mean(luma_errors)),
+                "encode_s_per_skill": float(np.mean(seconds)),
+            }
+            print(
+                f"{name:26s} {np.mean(sizes) / 1e3:6.1f} kB  RGB {np.mean(errors):4.1f} dB  "
+                f"luma {np.mean(luma_errors):4.1f} dB  {np.mean(seconds):.2f} s"
+            )
+    return {
+        "skills": n_skills,
+        "frames_per_skill": len(clips[0]),
+        "frame_size": list(clips[0].shape[1:3][::-1]),
+        "fps": fps,
+        "by_format": results,
+    }
 
 
 def measure_page(model: str, settings: AnimationSettings) -> dict[str, Any]:
@@ -173,10 +216,18 @@ def measure_page(model: str, settings: AnimationSettings) -> dict[str, Any]:
         result = build_gallery(model, folder, settings=settings, warn=print)
         text = Path(result.path).read_text(encoding="utf-8")
     mp4 = settings.format == "mp4"
-    record = {"format": settings.format, "crf": settings.crf if mp4 else None, "preset": settings.preset if mp4 else None,
-              "skills": result.n_skills, "animations": result.n_animations, "page_bytes": result.size_bytes,
-              "page_bytes_per_skill": result.size_bytes / result.n_skills, "seconds": result.seconds,
-              "load_average_before": load, "video_elements": text.count("<video ")}
+    record = {
+        "format": settings.format,
+        "crf": settings.crf if mp4 else None,
+        "preset": settings.preset if mp4 else None,
+        "skills": result.n_skills,
+        "animations": result.n_animations,
+        "page_bytes": result.size_bytes,
+        "page_bytes_per_skill": result.size_bytes / result.n_skills,
+        "seconds": result.seconds,
+        "load_average_before": load,
+        "video_elements": text.count("<video "),
+    }
     print(json.dumps(record))
     return record
 
@@ -190,8 +241,12 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)  # as sb3-fog gallery runs
     default = AnimationSettings()
-    record: dict[str, Any] = {"cpu": cpu_model(), "model": args.model, "cpu_count": os.cpu_count(),
-                              "formats": measure_formats(args.model, args.skills, default.fps)}
+    record: dict[str, Any] = {
+        "cpu": cpu_model(),
+        "model": args.model,
+        "cpu_count": os.cpu_count(),
+        "formats": measure_formats(args.model, args.skills, default.fps),
+    }
     if not args.no_pages:
         record["pages"] = [measure_page(args.model, AnimationSettings(format="gif")), measure_page(args.model, default)]
     args.out.parent.mkdir(parents=True, exist_ok=True)

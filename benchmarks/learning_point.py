@@ -44,15 +44,18 @@ def main() -> None:
             key: (float(np.mean([r[key] for r in picked])), float(np.std([r[key] for r in picked])))
             for key in ("state_coverage", "region_share", "seconds")
         }
-    write_json(RESULTS, {
-        "command": f"python benchmarks/learning_point.py --seeds {' '.join(map(str, args.seeds))} "
-        f"--timesteps {args.timesteps} --net-width {args.net_width}",
-        "machine": f"{cpu_model()}, torch threads 1",
-        "host": machine(1),
-        "date": time.strftime("%Y-%m-%d"),
-        "runs": rows,
-        "summary": summary,
-    })
+    write_json(
+        RESULTS,
+        {
+            "command": f"python benchmarks/learning_point.py --seeds {' '.join(map(str, args.seeds))} "
+            f"--timesteps {args.timesteps} --net-width {args.net_width}",
+            "machine": f"{cpu_model()}, torch threads 1",
+            "host": machine(1),
+            "date": time.strftime("%Y-%m-%d"),
+            "runs": rows,
+            "summary": summary,
+        },
+    )
     print("\n| method | state coverage (cells) | share of coverage in the north | train time (s) |")
     print("|---|---|---|---|")
     for method, stats in summary.items():

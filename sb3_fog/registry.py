@@ -73,43 +73,51 @@ def _by_name(*specs: MethodSpec) -> dict[str, MethodSpec]:
 #: steps without one.
 METHODS: dict[str, MethodSpec] = _by_name(
     MethodSpec(
-        "fog", FoG,
+        "fog",
+        FoG,
         needs_score="FoG multiplies METRA's reward by the score f(s') of the reached state (e.g. "
         "halfcheetah_front_tip_upright, clip); without one it would train METRA (method: metra)",
     ),
     MethodSpec("metra", METRA),
     MethodSpec(
-        "metra_plus", FoG,
+        "metra_plus",
+        FoG,
         needs_score="METRA+ multiplies METRA's reward by a hand-written reward in [0, 1] (e.g. halfcheetah_run_minus_flip)",
     ),
     MethodSpec("lsd", LSD),
     MethodSpec(
-        "guided_lsd", GuidedLSD,
+        "guided_lsd",
+        GuidedLSD,
         needs_score="guided LSD multiplies LSD's reward by the score f(s') (e.g. point_north)",
     ),
     MethodSpec("diayn", DIAYN),
     MethodSpec(
-        "guided_diayn", GuidedDIAYN,
+        "guided_diayn",
+        GuidedDIAYN,
         needs_score="guided DIAYN multiplies DIAYN's reward by the score f(s') (e.g. point_north)",
     ),
     MethodSpec("dads", DADS),
     MethodSpec(
-        "guided_dads", GuidedDADS,
+        "guided_dads",
+        GuidedDADS,
         needs_score="guided DADS multiplies DADS's reward by the score f(s') (e.g. point_north)",
     ),
     MethodSpec("csf", CSF),
     MethodSpec(
-        "guided_csf", GuidedCSF,
+        "guided_csf",
+        GuidedCSF,
         needs_score="guided CSF multiplies CSF's reward by the score f(s') (e.g. point_north)",
     ),
     MethodSpec(
-        "dodont", DoDont,
+        "dodont",
+        DoDont,
         needs_score="DoDont multiplies METRA's reward by its instruction network (score dodont_instruction)",
     ),
     # DoDont's class with a network trained on demonstrations relabelled by a foundation-model score,
     # named apart so that sweeps and reports keep the two methods apart
     MethodSpec(
-        "dodont_plus", DoDont,
+        "dodont_plus",
+        DoDont,
         needs_score="DoDont+ multiplies METRA's reward by an instruction network trained on relabelled "
         "demonstrations (score dodont_instruction; sb3-fog dodont train --relabel-...)",
     ),

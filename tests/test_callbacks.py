@@ -48,11 +48,17 @@ def train_with(callback, env, folder, steps):
 def test_point_env_logs_metrics_figures_and_jsonl_and_skips_video(tmp_path):
     north = lambda cells: cells[:, 1] > 0  # noqa: E731
     callback = SkillEvaluationCallback(
-        short_env("sb3_fog/PointNav-v0", skill_dim=2), eval_freq=80, n_skills=4, log_dir=tmp_path / "evals",
-        region=north, video_freq=80,
+        short_env("sb3_fog/PointNav-v0", skill_dim=2),
+        eval_freq=80,
+        n_skills=4,
+        log_dir=tmp_path / "evals",
+        region=north,
+        video_freq=80,
     )
     with pytest.warns(UserWarning, match="cannot render"):
-        _, capture = train_with(callback, short_env("sb3_fog/PointNav-v0", skill_dim=2, score=every_state_desirable()), tmp_path, 160)
+        _, capture = train_with(
+            callback, short_env("sb3_fog/PointNav-v0", skill_dim=2, score=every_state_desirable()), tmp_path, 160
+        )
 
     rows = csv_rows(tmp_path)
     evaluated = [row for row in rows if row.get("eval/state_coverage")]
@@ -62,8 +68,9 @@ def test_point_env_logs_metrics_figures_and_jsonl_and_skips_video(tmp_path):
     assert float(evaluated[0]["eval/mean_episode_length"]) == 20.0
     assert "eval/flip_percentage" not in rows[0] and "eval/skills" not in rows[0]  # no pitch; figures not in csv
 
-    figures = [(values["eval/skills"], excluded["eval/skills"]) for _, values, excluded in capture.records
-               if "eval/skills" in values]
+    figures = [
+        (values["eval/skills"], excluded["eval/skills"]) for _, values, excluded in capture.records if "eval/skills" in values
+    ]
     assert len(figures) == 2 and isinstance(figures[0][0], Figure)
     assert "tensorboard" not in figures[0][1] and {"stdout", "csv", "json", "log"} <= set(figures[0][1])
 
@@ -79,7 +86,11 @@ def test_point_env_logs_metrics_figures_and_jsonl_and_skips_video(tmp_path):
 def test_halfcheetah_logs_flips_and_writes_a_readable_video(tmp_path):
     callback = SkillEvaluationCallback(
         short_env("sb3_fog/HalfCheetah-v0", skill_dim=4, score=halfcheetah_not_flipped()),
-        eval_freq=160, n_skills=4, log_dir=tmp_path, video_freq=160, video_skills=2,
+        eval_freq=160,
+        n_skills=4,
+        log_dir=tmp_path,
+        video_freq=160,
+        video_skills=2,
     )
     env = short_env("sb3_fog/HalfCheetah-v0", skill_dim=4, score=halfcheetah_not_flipped())
     train_with(callback, env, tmp_path, 160)
@@ -106,15 +117,21 @@ def test_video_of_discrete_skills_in_a_grid_with_every_second_frame(tmp_path):
 
     skills = DiscreteSkills(3)
     path = record_skill_video(
-        None, "sb3_fog/HalfCheetah-v0", skills.evaluation_skills(3, None), tmp_path / "grid.mp4",
-        skill_space=skills, render_kwargs={"width": 64, "height": 48, "max_episode_steps": 10}, frame_every=2,
+        None,
+        "sb3_fog/HalfCheetah-v0",
+        skills.evaluation_skills(3, None),
+        tmp_path / "grid.mp4",
+        skill_space=skills,
+        render_kwargs={"width": 64, "height": 48, "max_episode_steps": 10},
+        frame_every=2,
     )
     frames = iio.imread(path, plugin="FFMPEG")
     # start + steps 2, 4, ..., 10; 3 tiles in 2 columns and 2 rows, padded to multiples of 16 pixels
     assert frames.shape == (6, 112, 128, 3)
     with pytest.raises(ValueError, match="must end in"):
-        record_skill_video(None, "sb3_fog/HalfCheetah-v0", skills.evaluation_skills(1, None), tmp_path / "x.avi",
-                           skill_space=skills)
+        record_skill_video(
+            None, "sb3_fog/HalfCheetah-v0", skills.evaluation_skills(1, None), tmp_path / "x.avi", skill_space=skills
+        )
 
 
 class ObservationRecorder:
@@ -142,11 +159,14 @@ def test_a_video_feeds_the_policy_the_states_its_evaluation_feeds_it(tmp_path):
     render = {"width": 32, "height": 32, "max_episode_steps": 3}
     for explicit in ("model", statistics):
         policy = ObservationRecorder(skills, statistics)
-        record_skill_video(policy, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render,
-                           state_normalization=explicit)
+        record_skill_video(
+            policy, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render, state_normalization=explicit
+        )
         np.testing.assert_allclose(policy.seen[0][:18], expected[:18], rtol=1e-6)
     raw = ObservationRecorder(skills, statistics)
-    record_skill_video(raw, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render, state_normalization=None)
+    record_skill_video(
+        raw, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", render_kwargs=render, state_normalization=None
+    )
     assert not np.allclose(raw.seen[0][:18], expected[:18])
     with pytest.raises(ValueError, match="state_normalization must be"):
         record_skill_video(raw, "sb3_fog/HalfCheetah-v0", skill, tmp_path / "v.gif", state_normalization="preset")

@@ -49,10 +49,13 @@ def score_file(tmp_path: Path, body: str) -> str:
     return f"score={{name: llm_file, kwargs: {{path: {path}}}}}"
 
 
-@pytest.mark.parametrize(("body", "what"), [
-    ("import os\n\ndef score(state):\n    return 1.0\n", "ScoreRejected: the score function was rejected: "),
-    ("def score(state):\n    return 2.0\n", "ScoreError: score 'score'"),
-])
+@pytest.mark.parametrize(
+    ("body", "what"),
+    [
+        ("import os\n\ndef score(state):\n    return 1.0\n", "ScoreRejected: the score function was rejected: "),
+        ("def score(state):\n    return 2.0\n", "ScoreError: score 'score'"),
+    ],
+)
 def test_train_reports_a_rejected_or_failing_score_in_one_line(tmp_path, capsys, body, what):
     arguments = ["train", str(TINY), "--out", str(tmp_path / "run"), "--set", "epochs=1", "--set", score_file(tmp_path, body)]
     with pytest.raises(SystemExit) as exit_info:
@@ -64,8 +67,23 @@ def test_train_reports_a_rejected_or_failing_score_in_one_line(tmp_path, capsys,
 
 def test_judge_export_of_an_env_that_cannot_render_is_one_line(models, tmp_path, capsys):
     point = str(models / "point.zip")
-    arguments = ["export", "--model", "A", point, "--model", "B", point, "--env", "sb3_fog/PointNav-v0",
-                 "--intention", "north", "--pairs", "1", "--out", str(tmp_path / "study")]
+    arguments = [
+        "export",
+        "--model",
+        "A",
+        point,
+        "--model",
+        "B",
+        point,
+        "--env",
+        "sb3_fog/PointNav-v0",
+        "--intention",
+        "north",
+        "--pairs",
+        "1",
+        "--out",
+        str(tmp_path / "study"),
+    ]
     with pytest.raises(SystemExit) as exit_info:
         judge_main(arguments)
     assert exit_info.value.code == 1
@@ -77,8 +95,20 @@ def test_a_missing_backend_keeps_the_metrics_and_raises_rendering_backend_error(
     monkeypatch.setattr(sb3_fog.envs.rendering, "backend_available", lambda backend: False)  # libOSMesa not installed
     out = tmp_path / "eval"
     with pytest.raises(SystemExit) as exit_info:
-        sb3_fog_main(["eval", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2",
-                      "--video-skills", "1", "--out", str(out)])
+        sb3_fog_main(
+            [
+                "eval",
+                str(models / "cheetah.zip"),
+                "--env",
+                "sb3_fog/HalfCheetah-v0",
+                "--n-skills",
+                "2",
+                "--video-skills",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
     assert exit_info.value.code == 1
     one_error_line(capsys, "sb3-fog eval", "RenderingBackendError: MUJOCO_GL='osmesa', but the osmesa libraries")
     report = json.loads((out / "metrics.json").read_text())  # written before the video was tried
@@ -89,8 +119,25 @@ def test_a_bogus_backend_in_judge_export_is_one_line(models, tmp_path, capsys, m
     monkeypatch.setenv("MUJOCO_GL", "bogus")
     cheetah = str(models / "cheetah.zip")
     with pytest.raises(SystemExit) as exit_info:
-        judge_main(["export", "--model", "A", cheetah, "--model", "B", cheetah, "--env", "sb3_fog/HalfCheetah-v0",
-                    "--intention", "twisted", "--pairs", "1", "--out", str(tmp_path / "study")])
+        judge_main(
+            [
+                "export",
+                "--model",
+                "A",
+                cheetah,
+                "--model",
+                "B",
+                cheetah,
+                "--env",
+                "sb3_fog/HalfCheetah-v0",
+                "--intention",
+                "twisted",
+                "--pairs",
+                "1",
+                "--out",
+                str(tmp_path / "study"),
+            ]
+        )
     assert exit_info.value.code == 1
     one_error_line(capsys, "sb3-fog judge export", "RenderingBackendError: MUJOCO_GL='bogus' is not a MuJoCo")
 
@@ -106,7 +153,9 @@ def test_an_opengl_error_at_the_first_frame_is_a_rendering_backend_error(monkeyp
     env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0"), skill_dim=2)
     model = tiny_fog(env)
     make = lambda: gym.make("sb3_fog/HalfCheetah-v0", render_mode="rgb_array", max_episode_steps=3)  # noqa: E731
-    with pytest.raises(RenderingBackendError, match="rendering sb3_fog/HalfCheetah-v0 failed with MUJOCO_GL=.*NullFunctionError"):
+    with pytest.raises(
+        RenderingBackendError, match="rendering sb3_fog/HalfCheetah-v0 failed with MUJOCO_GL=.*NullFunctionError"
+    ):
         record_skill_video(model, make, model.skill_space.evaluation_skills(1, np.random.default_rng(0)), tmp_path / "v.gif")
     assert not (tmp_path / "v.gif").exists()
 
@@ -114,8 +163,21 @@ def test_an_opengl_error_at_the_first_frame_is_a_rendering_backend_error(monkeyp
 def test_a_bogus_backend_stops_eval_with_one_line_before_mujoco_is_imported(models, tmp_path):
     # MuJoCo checks MUJOCO_GL when it is imported, which only a fresh process shows
     environment = {**os.environ, "MUJOCO_GL": "bogus"}
-    command = [sys.executable, "-m", "sb3_fog", "eval", str(models / "cheetah.zip"), "--env", "sb3_fog/HalfCheetah-v0",
-               "--n-skills", "2", "--video-skills", "0", "--out", str(tmp_path / "eval")]
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_fog",
+        "eval",
+        str(models / "cheetah.zip"),
+        "--env",
+        "sb3_fog/HalfCheetah-v0",
+        "--n-skills",
+        "2",
+        "--video-skills",
+        "0",
+        "--out",
+        str(tmp_path / "eval"),
+    ]
     result = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=300)
     assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
     assert "RenderingBackendError: MUJOCO_GL='bogus' is not a MuJoCo GL backend" in result.stderr
@@ -127,7 +189,11 @@ def test_validate_with_a_bogus_backend_is_one_line(tmp_path):
     config = Path(__file__).resolve().parents[1] / "configs" / "halfcheetah_noflip.yaml"
     result = subprocess.run(
         [sys.executable, "-m", "sb3_fog", "validate", str(config), "--profile", "cpu"],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path, env={**os.environ, "MUJOCO_GL": "bogus"},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+        env={**os.environ, "MUJOCO_GL": "bogus"},
     )
     lines = [line for line in result.stderr.splitlines() if line.strip() and "WARNING" not in line]
     assert result.returncode != 0 and "Traceback" not in result.stderr, result.stderr
@@ -138,4 +204,6 @@ def test_a_feature_without_its_extra_is_one_line(capsys):
     with pytest.raises(SystemExit) as exit_info, reported_errors("sb3-fog report"):
         raise MissingExtra("Bootstrap intervals of reports", "scipy")
     assert exit_info.value.code == 1
-    one_error_line(capsys, "sb3-fog report", 'MissingExtra: Bootstrap intervals of reports need scipy: pip install "sb3-fog[report]"')
+    one_error_line(
+        capsys, "sb3-fog report", 'MissingExtra: Bootstrap intervals of reports need scipy: pip install "sb3-fog[report]"'
+    )

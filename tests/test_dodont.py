@@ -35,9 +35,17 @@ def square_video(direction, length=12, size=48, seed=0):
 def trained():
     do = [square_video(+1, seed=s) for s in range(4)]
     dont = [square_video(-1, seed=10 + s) for s in range(4)]
-    network, report = train_instruction_network(frame_pairs(do), frame_pairs(dont), target_accuracy=0.95,
-                                                batch_size=64, learning_rate=1e-3, max_steps=400, check_every=20,
-                                                hidden=64, seed=0)
+    network, report = train_instruction_network(
+        frame_pairs(do),
+        frame_pairs(dont),
+        target_accuracy=0.95,
+        batch_size=64,
+        learning_rate=1e-3,
+        max_steps=400,
+        check_every=20,
+        hidden=64,
+        seed=0,
+    )
     return do, dont, network, report
 
 
@@ -75,9 +83,14 @@ def test_relabelling_by_a_score_moves_pairs_and_reports_agreement(trained):
 def test_dodont_uses_the_instruction_score_in_the_reward(trained, tmp_path):
     _, _, network, _ = trained
     # the instruction net was trained on 48x48 frames: a 48x48 MovingSquare
-    env = FoGWrapper(gym.wrappers.TransformObservation(MovingSquare(), lambda o: o[8:56, 8:56],
-                                                       gym.spaces.Box(0, 255, (48, 48, 9), np.uint8)),
-                     skill_dim=2, score=InstructionScore(network), phi_net_arch=(16,))
+    env = FoGWrapper(
+        gym.wrappers.TransformObservation(
+            MovingSquare(), lambda o: o[8:56, 8:56], gym.spaces.Box(0, 255, (48, 48, 9), np.uint8)
+        ),
+        skill_dim=2,
+        score=InstructionScore(network),
+        phi_net_arch=(16,),
+    )
     model = tiny_pixel_model(env, algorithm=DoDont, instruction_coefficient=2.0)
     model.learn(60)
     batch = model.replay_buffer.sample(16)
@@ -157,8 +170,23 @@ def test_dodont_plus_command_relabels_at_the_papers_accuracy_and_reports_it(tmp_
         arrays = {f"episode_{i}": video for i, video in enumerate(videos)}
         arrays.update({f"scores_{i}": np.full(len(video) - 1, ok, np.float32) for i, video in enumerate(videos)})
         np.savez_compressed(tmp_path / f"{name}.npz", **arrays)
-    main(["train", "--do", str(tmp_path / "do.npz"), "--dont", str(tmp_path / "dont.npz"), "--relabel-recorded",
-          "--max-steps", "3", "--batch-size", "16", "--no-progress", "--out", str(tmp_path / "plus.pt")])
+    main(
+        [
+            "train",
+            "--do",
+            str(tmp_path / "do.npz"),
+            "--dont",
+            str(tmp_path / "dont.npz"),
+            "--relabel-recorded",
+            "--max-steps",
+            "3",
+            "--batch-size",
+            "16",
+            "--no-progress",
+            "--out",
+            str(tmp_path / "plus.pt"),
+        ]
+    )
     relabelling = load_instruction_network(tmp_path / "plus.pt")[1]["metadata"]["relabelling"]
     assert relabelling["label_accuracy_asked"] == PAPER_LABEL_ACCURACY  # the default
     assert relabelling["label_accuracy"] == pytest.approx(0.7, abs=0.1)  # of 192 labels
@@ -180,12 +208,23 @@ def test_state_policy_with_a_frame_classifier_through_a_config(method, tmp_path)
     pairs = np.random.default_rng(0).integers(0, 255, (3, 64, 64, 6), dtype=np.uint8)
     np.testing.assert_allclose(InstructionScore(loaded)(pairs), InstructionScore(network)(pairs), rtol=1e-6)
 
-    config = load_config("configs/tiny_point.yaml", overrides=[
-        f"method={method}", "env.id=sb3_fog/HalfCheetahFrames-v0", "env.skill_dim=4", "env.score_key=frames",
-        "env.state_normalization=preset", "env.kwargs={max_episode_steps: 50}", "eval.region=null", "eval.n_skills=2",
-        f"score={{name: dodont_instruction, kwargs: {{path: {path}}}}}", "epochs=2", "algo_kwargs.learning_starts=100",
-        "algo_kwargs.instruction_coefficient=2.0",
-    ])
+    config = load_config(
+        "configs/tiny_point.yaml",
+        overrides=[
+            f"method={method}",
+            "env.id=sb3_fog/HalfCheetahFrames-v0",
+            "env.skill_dim=4",
+            "env.score_key=frames",
+            "env.state_normalization=preset",
+            "env.kwargs={max_episode_steps: 50}",
+            "eval.region=null",
+            "eval.n_skills=2",
+            f"score={{name: dodont_instruction, kwargs: {{path: {path}}}}}",
+            "epochs=2",
+            "algo_kwargs.learning_starts=100",
+            "algo_kwargs.instruction_coefficient=2.0",
+        ],
+    )
     result = train(config, tmp_path / "run")
     # the evaluation scored the frames with the network: its outputs, not the default 1
     assert 0.0 < result.report["metrics"]["mean_score"] < 1.0
@@ -201,19 +240,54 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
     from sb3_fog.experiments.dodont_command import load_episodes, main
 
     for name, seed in (("do", 0), ("dont", 1)):
-        main(["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--frames-key", "frames",
-              "--episodes", "2", "--seed", str(seed), "--out", str(tmp_path / f"{name}.npz")])
+        main(
+            [
+                "record",
+                "--skill-dim",
+                "2",
+                "--env",
+                "sb3_fog/HalfCheetahFrames-v0",
+                "--frames-key",
+                "frames",
+                "--episodes",
+                "2",
+                "--seed",
+                str(seed),
+                "--out",
+                str(tmp_path / f"{name}.npz"),
+            ]
+        )
     episodes = load_episodes(tmp_path / "do.npz")
     assert len(episodes) == 2 and episodes[0].shape == (201, 64, 64, 3) and episodes[0].dtype == np.uint8
-    arguments = ["train", "--do", str(tmp_path / "do.npz"), "--dont", str(tmp_path / "dont.npz"), "--max-steps", "2",
-                 "--batch-size", "8", "--out", str(tmp_path / "net.pt")]
+    arguments = [
+        "train",
+        "--do",
+        str(tmp_path / "do.npz"),
+        "--dont",
+        str(tmp_path / "dont.npz"),
+        "--max-steps",
+        "2",
+        "--batch-size",
+        "8",
+        "--out",
+        str(tmp_path / "net.pt"),
+    ]
     main(arguments)
     _, info = load_instruction_network(tmp_path / "net.pt")
     assert info["report"]["steps"] == 2 and info["metadata"]["do"] == [str(tmp_path / "do.npz")]
     # videos of several sources: every file's episodes are used
     with pytest.raises(SystemExit, match=r"left 1200 'do' and 0 'don't' pairs \(moved 800 to 'do'"):
-        main([*arguments[:4], str(tmp_path / "do.npz"), *arguments[4:], "--relabel-score", "pixel_cheetah_left_floor",
-              "--label-accuracy", "1"])
+        main(
+            [
+                *arguments[:4],
+                str(tmp_path / "do.npz"),
+                *arguments[4:],
+                "--relabel-score",
+                "pixel_cheetah_left_floor",
+                "--label-accuracy",
+                "1",
+            ]
+        )
     # DoDont+: random-action videos stay near x = 0, on the green floor, so the stand-in score calls
     # every pair "do" and nothing is left to learn from: a clear stop, not a crash in training
     with pytest.raises(SystemExit, match=r"left 800 'do' and 0 'don't' pairs \(moved 400 to 'do'"):
@@ -221,15 +295,40 @@ def test_command_line_records_demonstrations_and_trains_the_network(tmp_path, ca
     with pytest.raises(SystemExit):
         main(["record", "--env", "sb3_fog/HalfCheetahFrames-v0", "--out", str(tmp_path / "x.npz")])
     # the score picks the episodes: random actions keep the cheetah upright, so none is "undesirable"
-    picking = ["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--frames-key", "frames",
-               "--episodes", "1", "--candidates", "2", "--keep-score", "halfcheetah_not_flipped"]
+    picking = [
+        "record",
+        "--skill-dim",
+        "2",
+        "--env",
+        "sb3_fog/HalfCheetahFrames-v0",
+        "--frames-key",
+        "frames",
+        "--episodes",
+        "1",
+        "--candidates",
+        "2",
+        "--keep-score",
+        "halfcheetah_not_flipped",
+    ]
     main([*picking, "--keep", "desirable", "--out", str(tmp_path / "upright.npz")])
     assert len(load_episodes(tmp_path / "upright.npz")) == 1
     # the picking score's verdict on every reached state is stored, for DoDont+ without CLIP
     assert load_episodes(tmp_path / "upright.npz", "scores")[0].tolist() == [1.0] * 200
-    upright = ["train", "--do", str(tmp_path / "upright.npz"), "--dont", str(tmp_path / "upright.npz"),
-               "--relabel-recorded", "--label-accuracy", "1", "--out", str(tmp_path / "plus.pt")]
-    with pytest.raises(SystemExit, match=r"by the scores stored by record left 400 'do' and 0 'don't' pairs \(moved 200 to 'do'"):
+    upright = [
+        "train",
+        "--do",
+        str(tmp_path / "upright.npz"),
+        "--dont",
+        str(tmp_path / "upright.npz"),
+        "--relabel-recorded",
+        "--label-accuracy",
+        "1",
+        "--out",
+        str(tmp_path / "plus.pt"),
+    ]
+    with pytest.raises(
+        SystemExit, match=r"by the scores stored by record left 400 'do' and 0 'don't' pairs \(moved 200 to 'do'"
+    ):
         main(upright)
     with pytest.raises(SystemExit, match="no scores arrays.*record with --keep-score"):
         main([*arguments, "--relabel-recorded"])
@@ -246,13 +345,23 @@ def test_record_feeds_an_old_model_the_preset_statistics_it_trained_on(tmp_path)
     from sb3_fog.envs.statistics import StateStatistics
     from sb3_fog.experiments.dodont_command import load_episodes, main
 
-    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
-                     score=every_state_desirable())
+    env = FoGWrapper(
+        gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,), score=every_state_desirable()
+    )
     model = tiny_fog(env)
     model.learn(160)
     model.save(tmp_path / "raw.zip")
-    record = ["record", "--model", str(tmp_path / "raw.zip"), "--env", "sb3_fog/HalfCheetahFrames-v0",
-              "--frames-key", "frames", "--episodes", "1"]
+    record = [
+        "record",
+        "--model",
+        str(tmp_path / "raw.zip"),
+        "--env",
+        "sb3_fog/HalfCheetahFrames-v0",
+        "--frames-key",
+        "frames",
+        "--episodes",
+        "1",
+    ]
     main([*record, "--out", str(tmp_path / "raw.npz")])
     main([*record, "--state-normalization", "preset", "--out", str(tmp_path / "preset.npz")])
     raw, preset = load_episodes(tmp_path / "raw.npz")[0], load_episodes(tmp_path / "preset.npz")[0]
@@ -261,8 +370,28 @@ def test_record_feeds_an_old_model_the_preset_statistics_it_trained_on(tmp_path)
     model.state_normalization = StateStatistics(mean=(0.0,) * 18, std=(2.0,) * 18)
     model.save(tmp_path / "other.zip")
     with pytest.raises(SystemExit, match="other state statistics than sb3_fog/HalfCheetahFrames-v0's preset"):
-        main([*record[:2], str(tmp_path / "other.zip"), *record[3:], "--state-normalization", "preset",
-              "--out", str(tmp_path / "x.npz")])
+        main(
+            [
+                *record[:2],
+                str(tmp_path / "other.zip"),
+                *record[3:],
+                "--state-normalization",
+                "preset",
+                "--out",
+                str(tmp_path / "x.npz"),
+            ]
+        )
     with pytest.raises(SystemExit, match="random actions need none"):
-        main(["record", "--skill-dim", "2", "--env", "sb3_fog/HalfCheetahFrames-v0", "--state-normalization", "preset",
-              "--out", str(tmp_path / "x.npz")])
+        main(
+            [
+                "record",
+                "--skill-dim",
+                "2",
+                "--env",
+                "sb3_fog/HalfCheetahFrames-v0",
+                "--state-normalization",
+                "preset",
+                "--out",
+                str(tmp_path / "x.npz"),
+            ]
+        )

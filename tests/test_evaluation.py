@@ -20,7 +20,13 @@ def test_perfect_skills_cover_much_more_than_random_actions():
     assert perfect.state_coverage > 3 * random.state_coverage
     assert 0.3 < perfect.region_share < 0.7  # unit skills point everywhere
     assert perfect.flip_percentage is None and perfect.mean_episode_length == 50
-    assert set(perfect.metrics()) == {"state_coverage", "region_share", "region_state_share", "mean_score", "mean_episode_length"}
+    assert set(perfect.metrics()) == {
+        "state_coverage",
+        "region_share",
+        "region_state_share",
+        "mean_score",
+        "mean_episode_length",
+    }
     assert 0.3 < perfect.metrics()["region_state_share"] < 0.7
 
 

@@ -66,6 +66,7 @@ def test_train_eval_report_end_to_end(tmp_path, capsys):
     kept = sorted(str(path.relative_to(tmp_path / "kept")) for path in (tmp_path / "kept").rglob("*") if path.is_file())
     assert kept == ["tiny/config.yaml", "tiny/eval/evaluations.jsonl", "tiny/metrics.json"]
     assert main(["report", str(tmp_path / "kept"), "--out", str(tmp_path / "kept.md")]) == 0
+
     def tables(markdown: str) -> list[str]:
         return [line for line in markdown.splitlines() if line.startswith("|")]
 
@@ -218,10 +219,17 @@ def test_sweep_runs_a_chosen_part_of_its_grid_under_the_grid_names(tmp_path, cap
 
 def test_sweep_runs_chosen_settings_under_the_grid_names(tmp_path, capsys):
     path = tmp_path / "ablation.yaml"
-    path.write_text(yaml.safe_dump({
-        "name": "ablation", "base": str(TINY), "methods": ["fog"], "seeds": [0],
-        "settings": {"default": {}, "alpha0.5": {"score.kwargs.alpha": 0.5}, "alpha0.8": {"score.kwargs.alpha": 0.8}},
-    }))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "ablation",
+                "base": str(TINY),
+                "methods": ["fog"],
+                "seeds": [0],
+                "settings": {"default": {}, "alpha0.5": {"score.kwargs.alpha": 0.5}, "alpha0.8": {"score.kwargs.alpha": 0.8}},
+            }
+        )
+    )
     part = expand_sweep(path, settings=["alpha0.8", "alpha0.5"])  # the file's order, not the argument's
     assert [run.name for run in part] == ["alpha0.5-fog-seed0", "alpha0.8-fog-seed0"]
     assert [run.config.score.kwargs["alpha"] for run in part] == [0.5, 0.8]
@@ -352,16 +360,21 @@ def test_every_config_and_sweep_validates(capsys, tmp_path, monkeypatch):
     assert "names no file: runs/dodont/instruction.pt" in capsys.readouterr().err
 
 
-TINY_SAC_KWARGS = "algo_kwargs={learning_starts: 200, batch_size: 32, gradient_steps: 5, buffer_size: 5000, " \
-                  "policy_kwargs: {net_arch: [32, 32]}, device: cpu}"
+TINY_SAC_KWARGS = (
+    "algo_kwargs={learning_starts: 200, batch_size: 32, gradient_steps: 5, buffer_size: 5000, "
+    "policy_kwargs: {net_arch: [32, 32]}, device: cpu}"
+)
 
 
-@pytest.mark.parametrize(("method", "overrides"), [
-    ("metra", ["score=null"]),
-    ("metra_plus", []),  # the point env's hand-written "north" reward as METRA+'s positive reward
-    ("lsd", ["score=null"]),
-    ("fr_sac", [TINY_SAC_KWARGS]),
-])
+@pytest.mark.parametrize(
+    ("method", "overrides"),
+    [
+        ("metra", ["score=null"]),
+        ("metra_plus", []),  # the point env's hand-written "north" reward as METRA+'s positive reward
+        ("lsd", ["score=null"]),
+        ("fr_sac", [TINY_SAC_KWARGS]),
+    ],
+)
 def test_every_baseline_trains_saves_and_evaluates_through_the_configs(method, overrides, tmp_path):
     run = tmp_path / method
     arguments = ["train", str(TINY), "--out", str(run), "--set", f"method={method}", "--set", "epochs=2"]
@@ -398,7 +411,9 @@ def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
     score_file = tmp_path / "north.py"
     score_file.write_text("def score(state):\n    return 1.0 if state[1] > 0 else 0.5\n")
     digest = hashlib.sha256(score_file.read_bytes()).hexdigest()
-    nested = f"score={{name: noisy, kwargs: {{flip_probability: 0.1, score: {{name: llm_file, kwargs: {{path: {score_file}}}}}}}}}"
+    nested = (
+        f"score={{name: noisy, kwargs: {{flip_probability: 0.1, score: {{name: llm_file, kwargs: {{path: {score_file}}}}}}}}}"
+    )
     run = tmp_path / "run"
     assert main(["train", str(TINY), "--out", str(run), "--set", "epochs=1", "--set", nested]) == 0
     recorded = json.loads((run / "metrics.json").read_text())["run"]["score_files"]
@@ -410,7 +425,17 @@ def test_metrics_record_the_hash_of_each_file_the_score_names(tmp_path):
 
 
 def test_methods_that_need_a_score_say_so():
-    for method in ("fog", "metra_plus", "guided_lsd", "guided_diayn", "guided_dads", "guided_csf", "fr_sac", "dodont", "dodont_plus"):
+    for method in (
+        "fog",
+        "metra_plus",
+        "guided_lsd",
+        "guided_diayn",
+        "guided_dads",
+        "guided_csf",
+        "fr_sac",
+        "dodont",
+        "dodont_plus",
+    ):
         with pytest.raises(ConfigError, match="is missing") as error:
             load_config(TINY, overrides=[f"method={method}", "score=null"])
         assert error.value.key == "score"

@@ -25,10 +25,28 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 HOSTILE = "<script>alert('description')</script>"
 HOSTILE_FOLDER = "<img src=x onerror=alert(1)>"  # a run folder's name is shown on the page too
 CHEETAH = [  # tiny_point's budget and networks on HalfCheetah: 2 epochs of 8 x 20 steps, preset-normalised states
-    "--set", "name=tiny_cheetah", "--set", "env.id=sb3_fog/HalfCheetah-v0", "--set", "env.kwargs={max_episode_steps: 20}",
-    "--set", "env.skill_dim=4", "--set", "env.state_normalization=preset", "--set", "score.name=halfcheetah_not_flipped",
-    "--set", "score.kwargs={}", "--set", "eval.region=null", "--set", "eval.every=160", "--set", "epochs=2",
-    "--set", "algo_kwargs.learning_starts=100",
+    "--set",
+    "name=tiny_cheetah",
+    "--set",
+    "env.id=sb3_fog/HalfCheetah-v0",
+    "--set",
+    "env.kwargs={max_episode_steps: 20}",
+    "--set",
+    "env.skill_dim=4",
+    "--set",
+    "env.state_normalization=preset",
+    "--set",
+    "score.name=halfcheetah_not_flipped",
+    "--set",
+    "score.kwargs={}",
+    "--set",
+    "eval.region=null",
+    "--set",
+    "eval.every=160",
+    "--set",
+    "epochs=2",
+    "--set",
+    "algo_kwargs.learning_starts=100",
 ]
 TINY_PAGE = ["--skills", "3", "--frames", "5", "--width", "64", "--fps", "5"]  # 6 frames of 64 x 48 per skill
 
@@ -141,7 +159,9 @@ def without_animations(text: str) -> str:
     return re.sub(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", "", text)
 
 
-def test_format_gif_embeds_the_same_frames_as_gifs_and_the_page_is_otherwise_the_same(cheetah_page, cheetah_gif_page, tmp_path):
+def test_format_gif_embeds_the_same_frames_as_gifs_and_the_page_is_otherwise_the_same(
+    cheetah_page, cheetah_gif_page, tmp_path
+):
     gif_text = cheetah_gif_page.read_text(encoding="utf-8")
     gifs = [image for image in Page(gif_text).images if image.get("class") == "anim"]
     assert len(gifs) == 3 and all(str(a["src"]).startswith("data:image/gif;base64,") for a in gifs)
@@ -215,7 +235,11 @@ def test_a_gl_backend_that_cannot_start_still_gives_the_page(cheetah_run, tmp_pa
         (lambda tmp, runs: _write(tmp / "model.zip", b"not a zip"), [], "not a zip file"),
         (lambda tmp, runs: _copy(runs[0] / "model.zip", tmp / "model.zip"), [], "config.yaml not found"),
         # a HalfCheetah model in the point run's folder
-        (lambda tmp, runs: _foreign_model(tmp, model_run=runs[0], config_run=runs[1]), [], "is the model from this run folder?"),
+        (
+            lambda tmp, runs: _foreign_model(tmp, model_run=runs[0], config_run=runs[1]),
+            [],
+            "is the model from this run folder?",
+        ),
         (lambda tmp, runs: runs[0] / "model.zip", ["--skills", "0"], "need at least one skill"),
         (lambda tmp, runs: runs[0] / "model.zip", ["--width", "8"], "width >= 16"),
         (lambda tmp, runs: runs[0] / "model.zip", ["--format", "webm"], "invalid choice: 'webm'"),
@@ -260,7 +284,8 @@ def problems_on_load(browser, path: Path) -> tuple[list[str], list[int], int, in
     if page.locator("video.anim").count():
         page.wait_for_function(
             "Array.from(document.querySelectorAll('video.anim')).every(v => v.readyState >= 2 && v.currentTime > 0.2)",
-            timeout=20_000)
+            timeout=20_000,
+        )
     videos = page.evaluate("Array.from(document.querySelectorAll('video.anim')).map(v => [v.videoWidth, v.currentTime])")
     page.close()
     return problems, widths, cards, curves, videos
@@ -270,9 +295,18 @@ def problems_on_load(browser, path: Path) -> tuple[list[str], list[int], int, in
 def test_the_pages_load_in_headless_chromium(cheetah_page, point_page):
     playwright = pytest.importorskip("playwright.sync_api")
     with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--no-first-run"])
+        browser = p.chromium.launch(
+            executable_path=CHROMIUM,
+            headless=True,
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+            ],
+        )
         for path, n_cards, n_videos in ((cheetah_page, 3, 3), (point_page, 8, 0)):
             problems, widths, cards, curves, videos = problems_on_load(browser, path)
             assert problems == [] and cards == n_cards and curves > 0

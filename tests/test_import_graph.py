@@ -214,11 +214,15 @@ def test_no_cycle_between_the_top_level_parts():
 def test_the_layer_rule_sees_a_breach():
     # the rule as the test applies it: a core module importing evaluation, an evaluation module importing
     # an application, and the core importing the LLM package all break it
-    for module, target in [("sb3_fog.metra.metra", "sb3_fog.evaluation"), ("sb3_fog.metra.metra", "sb3_fog.evaluation.metrics"),
-                           ("sb3_fog.evaluation.video", "sb3_fog.experiments.gallery"),
-                           ("sb3_fog.evaluation.callbacks", "sb3_fog.applications.saved_models"),
-                           ("sb3_fog.evaluation.plotting", "sb3_fog.llm.runner"),
-                           ("sb3_fog.scores.library", "sb3_fog.llm.runner"), ("sb3_fog.phi", "sb3_fog")]:
+    for module, target in [
+        ("sb3_fog.metra.metra", "sb3_fog.evaluation"),
+        ("sb3_fog.metra.metra", "sb3_fog.evaluation.metrics"),
+        ("sb3_fog.evaluation.video", "sb3_fog.experiments.gallery"),
+        ("sb3_fog.evaluation.callbacks", "sb3_fog.applications.saved_models"),
+        ("sb3_fog.evaluation.plotting", "sb3_fog.llm.runner"),
+        ("sb3_fog.scores.library", "sb3_fog.llm.runner"),
+        ("sb3_fog.phi", "sb3_fog"),
+    ]:
         assert layer_of(target) not in MAY_IMPORT[layer_of(module)], (module, target)
     assert layer_of("sb3_fog.dodont.dodont") == "core" and layer_of("sb3_fog.experiments.dodont_command") == "applications"
     assert layer_of("sb3_fog.evaluation") == "evaluation" and layer_of("sb3_fog.applications.demo") == "applications"
@@ -276,7 +280,9 @@ def test_envs_have_no_module_getattr_and_defer_only_mujoco():
     assert {"sb3_fog.envs.mujoco_env", "sb3_fog.envs.kitchen.envs", "sb3_fog.envs.pixel.envs"} <= set(envs)
     for name in envs:
         tree = ast.parse(paths[name].read_text())
-        lazy = [node.name for node in tree.body if isinstance(node, ast.FunctionDef) and node.name in ("__getattr__", "__dir__")]
+        lazy = [
+            node.name for node in tree.body if isinstance(node, ast.FunctionDef) and node.name in ("__getattr__", "__dir__")
+        ]
         assert not lazy, f"{name} defines a module-level {lazy[0]}"
         for imported in sorted(_imported_names(_function_level_imports(tree))):
             own = imported == "sb3_fog" or imported.startswith("sb3_fog.")

@@ -36,7 +36,17 @@ def test_every_record_is_consistent():
         assert spec.saved_class == spec.algorithm.__name__ and spec.algorithm.policy_aliases
         if not spec.learns_skills:  # rewarded with the score: it cannot go without one
             assert spec.needs_score
-    guided = {"fog", "metra_plus", "guided_lsd", "guided_diayn", "guided_dads", "guided_csf", "dodont", "dodont_plus", "fr_sac"}
+    guided = {
+        "fog",
+        "metra_plus",
+        "guided_lsd",
+        "guided_diayn",
+        "guided_dads",
+        "guided_csf",
+        "dodont",
+        "dodont_plus",
+        "fr_sac",
+    }
     assert {name for name, spec in METHODS.items() if spec.needs_score} == guided
     assert method_of_class("FoG").name == "fog" and method_of_class("DoDont").name == "dodont"  # the first record
     assert method_of_class("NotAClass") is None
@@ -49,17 +59,20 @@ def test_an_unknown_method_name_is_refused_with_the_known_ones(name):
         method_spec(name)
 
 
-@pytest.mark.parametrize(("overrides", "key", "message"), [
-    (["method=fog", "score=null"], "score", "is missing: FoG multiplies METRA's reward .*method: metra"),
-    (["method=guided_diayn", "score=null"], "score", "is missing: guided DIAYN"),
-    (["method=nope"], "method", "unknown method 'nope'; choose one of csf, dads, diayn, dodont, dodont_plus, fog"),
-    (["method=sac"], "method", "unknown method 'sac'"),  # a loader name, not a config method
-    (["method=FoG"], "method", "unknown method 'FoG'"),
-    (["method=fr_sac", "env.vec_scoring=true"], "env.vec_scoring", "cannot be used with fr_sac"),
-    (["env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty: every method trains on a SkillEnv"),
-    (["env.wrapper_kwargs={skill_dim: 3}"], "env.wrapper_kwargs", "must be empty"),
-    (["method=fr_sac", "env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty"),
-])
+@pytest.mark.parametrize(
+    ("overrides", "key", "message"),
+    [
+        (["method=fog", "score=null"], "score", "is missing: FoG multiplies METRA's reward .*method: metra"),
+        (["method=guided_diayn", "score=null"], "score", "is missing: guided DIAYN"),
+        (["method=nope"], "method", "unknown method 'nope'; choose one of csf, dads, diayn, dodont, dodont_plus, fog"),
+        (["method=sac"], "method", "unknown method 'sac'"),  # a loader name, not a config method
+        (["method=FoG"], "method", "unknown method 'FoG'"),
+        (["method=fr_sac", "env.vec_scoring=true"], "env.vec_scoring", "cannot be used with fr_sac"),
+        (["env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty: every method trains on a SkillEnv"),
+        (["env.wrapper_kwargs={skill_dim: 3}"], "env.wrapper_kwargs", "must be empty"),
+        (["method=fr_sac", "env.wrapper_kwargs={train_phi: false}"], "env.wrapper_kwargs", "must be empty"),
+    ],
+)
 def test_configs_are_checked_against_the_methods_record(overrides, key, message):
     with pytest.raises(ConfigError, match=message) as error:
         load_config(TINY, overrides=overrides)
@@ -87,12 +100,22 @@ def test_a_method_is_added_by_one_record(tmp_path, monkeypatch):
 
 
 # --------------------------------------------------------------------------- guided methods need scores
-@pytest.mark.parametrize(("algorithm", "unguided"), [
-    (FoG, "METRA"), (GuidedDIAYN, "DIAYN"), (GuidedLSD, "LSD"), (GuidedDADS, "DADS"), (GuidedCSF, "CSF"), (DoDont, "METRA"),
-])
+@pytest.mark.parametrize(
+    ("algorithm", "unguided"),
+    [
+        (FoG, "METRA"),
+        (GuidedDIAYN, "DIAYN"),
+        (GuidedLSD, "LSD"),
+        (GuidedDADS, "DADS"),
+        (GuidedCSF, "CSF"),
+        (DoDont, "METRA"),
+    ],
+)
 def test_a_guided_method_refuses_an_env_without_scores_naming_both_fixes(algorithm, unguided):
     model = tiny_fog(point(), algorithm=algorithm, learning_starts=2)
-    with pytest.raises(ValueError, match=rf"env 0's step info has no 'score': .*FoGWrapper\(env, score=...\).*train {unguided}"):
+    with pytest.raises(
+        ValueError, match=rf"env 0's step info has no 'score': .*FoGWrapper\(env, score=...\).*train {unguided}"
+    ):
         model.learn(10)
     assert model.replay_buffer.size() == 0  # refused before anything was stored
 
@@ -132,14 +155,20 @@ def saved(tmp_path_factory):
     folder = tmp_path_factory.mktemp("saved")
     tiny_fog(point(point_north())).save(folder / "fog.zip")
     tiny_fog(point(), algorithm=METRA).save(folder / "metra.zip")
-    FRSAC("MlpPolicy", ScoreReward(gym.make("sb3_fog/PointNav-v0"), point_north()), device="cpu",
-          policy_kwargs={"net_arch": [8]}).save(folder / "fr_sac.zip")
+    FRSAC(
+        "MlpPolicy", ScoreReward(gym.make("sb3_fog/PointNav-v0"), point_north()), device="cpu", policy_kwargs={"net_arch": [8]}
+    ).save(folder / "fr_sac.zip")
     SAC("MlpPolicy", point(), device="cpu", policy_kwargs={"net_arch": [8]}).save(folder / "sac.zip")
     return folder
 
 
 def test_the_recorded_class_decides_the_loader(saved):
-    assert [recorded_class(saved / f"{name}.zip") for name in ("fog", "metra", "fr_sac", "sac")] == ["FoG", "METRA", "FRSAC", None]
+    assert [recorded_class(saved / f"{name}.zip") for name in ("fog", "metra", "fr_sac", "sac")] == [
+        "FoG",
+        "METRA",
+        "FRSAC",
+        None,
+    ]
     assert type(load_model(saved / "fr_sac.zip")) is FRSAC  # recorded: no --algo fr_sac needed
     assert type(load_model(saved / "metra.zip")) is METRA and type(load_model(saved / "sac.zip")) is SAC
     assert type(load_model(saved / "fog.zip", "metra_plus")) is FoG  # METRA+ is FoG's class
@@ -161,18 +190,23 @@ def test_the_gallery_loads_a_run_model_as_its_configs_method(saved, tmp_path):
     from sb3_fog.experiments.gallery import GalleryError, load_run_model
 
     old_fr_sac = forged(saved / "fr_sac.zip", tmp_path / "old_fr_sac.zip", {"algorithm_name": None})
-    assert type(load_run_model(old_fr_sac, load_config(TINY, overrides=["method=fr_sac", "algo_kwargs={device: cpu}"]))) is FRSAC
+    assert (
+        type(load_run_model(old_fr_sac, load_config(TINY, overrides=["method=fr_sac", "algo_kwargs={device: cpu}"]))) is FRSAC
+    )
     with pytest.raises(GalleryError, match="holds a FoG model, not metra's METRA"):
         load_run_model(saved / "fog.zip", load_config(TINY, overrides=["method=metra", "score=null"]))
 
 
-@pytest.mark.parametrize(("name", "message"), [
-    ("os.system", "records the class 'os.system', which sb3_fog does not load"),
-    ("NotAClass", "which sb3_fog does not load .*known: .*FRSAC, FoG"),
-    (42, "records a class name that is no name: 42"),
-    (["FoG"], "no name"),
-    ("SAC", "could not load .* as SAC \\(the class the file records\\)"),  # a FoG file that claims SAC
-])
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("os.system", "records the class 'os.system', which sb3_fog does not load"),
+        ("NotAClass", "which sb3_fog does not load .*known: .*FRSAC, FoG"),
+        (42, "records a class name that is no name: 42"),
+        (["FoG"], "no name"),
+        ("SAC", "could not load .* as SAC \\(the class the file records\\)"),  # a FoG file that claims SAC
+    ],
+)
 def test_a_forged_class_name_is_refused(saved, tmp_path, name, message):
     path = forged(saved / "fog.zip", tmp_path / "forged.zip", {"algorithm_name": name})
     with pytest.raises(ValueError, match=message):

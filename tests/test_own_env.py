@@ -84,7 +84,10 @@ def test_train_resume_eval_and_gallery_on_an_own_env_with_computed_statistics(tm
     assert report["total_timesteps"] == 200 and report["run"]["resumed_from"] == 100
     assert report["config"]["env"]["state_normalization"] == statistics
     assert {"state_coverage", "region_share", "safe_state_coverage", "mean_score"} <= set(report["metrics"])
-    assert [json.loads(line)["timesteps"] for line in (run / "eval" / "evaluations.jsonl").read_text().splitlines()] == [100, 200]
+    assert [json.loads(line)["timesteps"] for line in (run / "eval" / "evaluations.jsonl").read_text().splitlines()] == [
+        100,
+        200,
+    ]
 
     ENV_RECORDS.pop("own/Walker-v0", None)  # as in a new process: eval and gallery read the layout from the run
     env_section_module._CONFIG_LAYOUTS.clear()
@@ -102,11 +105,18 @@ def test_a_sweep_runs_an_env_named_in_gymnasiums_module_form_with_given_statisti
     statistics = {"mean": [0.0, 0.0, 0.0, 0.0], "std": [2.0, 2.0, 0.5, 0.5]}
     base = own_config(
         tmp_path,
-        {"module": None, "id": "own_env_package:own/Walker-v0", "state_normalization": statistics, "kwargs": {"max_episode_steps": 20}},
+        {
+            "module": None,
+            "id": "own_env_package:own/Walker-v0",
+            "state_normalization": statistics,
+            "kwargs": {"max_episode_steps": 20},
+        },
     )
     sweep = tmp_path / "sweep.yaml"
     overrides = {"epochs": 1, "eval.every": 0, "checkpoint_every": 0}
-    sweep.write_text(yaml.safe_dump({"name": "own", "base": str(base), "methods": ["fog"], "seeds": [0], "overrides": overrides}))
+    sweep.write_text(
+        yaml.safe_dump({"name": "own", "base": str(base), "methods": ["fog"], "seeds": [0], "overrides": overrides})
+    )
     # the run trains in a spawned worker process, which imports the module named in the id itself
     outcomes = run_sweep(expand_sweep(sweep), tmp_path / "out", workers=1, log=lambda line: None)
     assert [outcome.status for outcome in outcomes] == ["trained"]
@@ -177,8 +187,16 @@ BAD_ENVS = [
     ({"module": "own env"}, "env.module", "must name a Python module"),
     ({"module": None, "id": "own/Nowhere-v0"}, "env.id", "unregistered env 'own/Nowhere-v0'"),
     ({"module": None, "id": "no_such_package:own/Walker-v0"}, "env.id", "does not import: no_such_package"),
-    ({"layout": None}, "env.id", "names 'own/Walker-v0', which has no state layout for the evaluation metrics: give env.layout"),
-    ({"layout": {"position_dims": [0, 4]}}, "env.layout.position_dims", "reads index 4, but own/Walker-v0's observation has 4 dims"),
+    (
+        {"layout": None},
+        "env.id",
+        "names 'own/Walker-v0', which has no state layout for the evaluation metrics: give env.layout",
+    ),
+    (
+        {"layout": {"position_dims": [0, 4]}},
+        "env.layout.position_dims",
+        "reads index 4, but own/Walker-v0's observation has 4 dims",
+    ),
     ({"layout": {"position_dims": [0, 1], "pitch_dim": 7}}, "env.layout.pitch_dim", "reads index 7"),
     ({"layout": {"position_dims": [0, -1]}}, "env.layout.position_dims", "must be >= 0"),
     ({"layout": {"position_dims": [0, 1, 2]}}, "env.layout.position_dims", "must hold 1 or 2 indices"),
@@ -186,22 +204,52 @@ BAD_ENVS = [
     ({"layout": {"position_dim": [0, 1]}}, "env.layout.position_dim", "is unknown (did you mean 'position_dims'?)"),
     ({"layout": {"position_dims": "x"}}, "env.layout.position_dims", "must be a list, got str 'x'"),
     ({"layout": {}}, "env.layout.position_dims", "is missing"),
-    ({"state_normalization": {"mean": [0.0] * 4, "std": [1.0] * 3}}, "env.state_normalization.std", "has 3 values but mean has 4"),
-    ({"state_normalization": {"mean": [0.0] * 3, "std": [1.0] * 3}}, "env.state_normalization.mean", "has 3 values, but own/Walker-v0's observation has 4"),
-    ({"state_normalization": {"mean": [0.0] * 4, "std": [1.0, -1.0, 1.0, 1.0]}}, "env.state_normalization.std", "must be > 0 (it divides the state); index 1 is -1.0"),
-    ({"state_normalization": {"mean": [0.0, float("nan"), 0.0, 0.0], "std": [1.0] * 4}}, "env.state_normalization.mean", "must be finite numbers; index 1 is nan"),
-    ({"state_normalization": {"mean": "zeros", "std": [1.0] * 4}}, "env.state_normalization.mean", "must be a list of numbers"),
+    (
+        {"state_normalization": {"mean": [0.0] * 4, "std": [1.0] * 3}},
+        "env.state_normalization.std",
+        "has 3 values but mean has 4",
+    ),
+    (
+        {"state_normalization": {"mean": [0.0] * 3, "std": [1.0] * 3}},
+        "env.state_normalization.mean",
+        "has 3 values, but own/Walker-v0's observation has 4",
+    ),
+    (
+        {"state_normalization": {"mean": [0.0] * 4, "std": [1.0, -1.0, 1.0, 1.0]}},
+        "env.state_normalization.std",
+        "must be > 0 (it divides the state); index 1 is -1.0",
+    ),
+    (
+        {"state_normalization": {"mean": [0.0, float("nan"), 0.0, 0.0], "std": [1.0] * 4}},
+        "env.state_normalization.mean",
+        "must be finite numbers; index 1 is nan",
+    ),
+    (
+        {"state_normalization": {"mean": "zeros", "std": [1.0] * 4}},
+        "env.state_normalization.mean",
+        "must be a list of numbers",
+    ),
     ({"state_normalization": {"mean": [0.0] * 4}}, "env.state_normalization", "as a mapping takes mean and std, or computed"),
-    ({"state_normalization": "running"}, "env.state_normalization", "must be preset, computed, {mean: [...], std: [...]} or null"),
+    (
+        {"state_normalization": "running"},
+        "env.state_normalization",
+        "must be preset, computed, {mean: [...], std: [...]} or null",
+    ),
     ({"state_normalization": "preset"}, "env.state_normalization", "no preset statistics for 'own/Walker-v0'"),
     ({"state_normalization": {"computed": {"n_rollout": 5}}}, "env.state_normalization.computed.n_rollout", "is unknown"),
-    ({"state_normalization": {"computed": 20}}, "env.state_normalization.computed", "must be a mapping of n_rollouts, rollout_length, seed"),
+    (
+        {"state_normalization": {"computed": 20}},
+        "env.state_normalization.computed",
+        "must be a mapping of n_rollouts, rollout_length, seed",
+    ),
     ({"state_normalization": {"computed": {"n_rollouts": 0}}}, "env.state_normalization.computed.n_rollouts", "must be >= 1"),
     ({"state_normalization": {"computed": {"n_rollouts": 10**9}}}, "env.state_normalization.computed", "at most 100,000,000"),
 ]
 
 
-@pytest.mark.parametrize(("env", "key", "message"), BAD_ENVS, ids=[f"{key}-{index}" for index, (_, key, _) in enumerate(BAD_ENVS)])
+@pytest.mark.parametrize(
+    ("env", "key", "message"), BAD_ENVS, ids=[f"{key}-{index}" for index, (_, key, _) in enumerate(BAD_ENVS)]
+)
 def test_a_bad_own_env_section_fails_validation_in_one_line_naming_the_key(env, key, message, tmp_path, capsys):
     path = own_config(tmp_path, env)
     with pytest.raises(SystemExit) as exit_info:
@@ -221,4 +269,7 @@ def test_a_module_that_fails_on_import_says_how_in_one_line(tmp_path, capsys, mo
     with pytest.raises(SystemExit):
         main(["validate", str(path)])
     line = one_error_line(capsys)
-    assert "config key 'env.module' names a module that does not import: broken_envs: RuntimeError: the robot is not plugged in second line" in line
+    assert (
+        "config key 'env.module' names a module that does not import: broken_envs: RuntimeError: the robot is not plugged in second line"
+        in line
+    )

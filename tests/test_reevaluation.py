@@ -24,7 +24,9 @@ def test_cpu_name_is_a_name():
 def test_the_label_names_the_cpu_and_what_the_run_recorded():
     now = {"flip_percentage": 12.5, "state_coverage": 66.0, "mean_score": 0.99}
     recorded = {"flip_percentage": 10.416666, "state_coverage": 66.0}
-    assert reevaluation_label(now, recorded, cpu="AMD EPYC") == "re-evaluated on AMD EPYC; the run recorded 10.4% flips, 66 cells"
+    assert (
+        reevaluation_label(now, recorded, cpu="AMD EPYC") == "re-evaluated on AMD EPYC; the run recorded 10.4% flips, 66 cells"
+    )
     assert reevaluation_label(now, {}, cpu="AMD EPYC") == "re-evaluated on AMD EPYC"
     assert recorded_comparison({"state_coverage": 3.0}, recorded) == "the run recorded 66 cells"  # no flips: not compared
     assert differs(now, recorded) and not differs(now, {**recorded, "flip_percentage": 12.5})
@@ -45,9 +47,7 @@ def markdown_of(path: Path) -> str:
     return path.read_text(encoding="utf-8")
 
 
-@pytest.mark.parametrize(
-    "document", ["README.md", "models/README.md", "notebooks/02_halfcheetah_no_flip.ipynb"], ids=str
-)
+@pytest.mark.parametrize("document", ["README.md", "models/README.md", "notebooks/02_halfcheetah_no_flip.ipynb"], ids=str)
 def test_documents_quoting_committed_numbers_say_they_depend_on_the_cpu(document):
     text = markdown_of(ROOT / document)
     if not any(number in text for number in COMMITTED) and "metrics.json" not in text:

@@ -28,12 +28,36 @@ def cheetah_model(tmp_path_factory):
 def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
     out = tmp_path / "eval"
     # the skill space comes from the model; the path may omit .zip as in SB3
-    main([str(cheetah_model.with_suffix("")), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "2",
-          "--max-episode-steps", "20", "--score", "halfcheetah_not_flipped", "--region", "east", "--out", str(out)])
+    main(
+        [
+            str(cheetah_model.with_suffix("")),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "4",
+            "--video-skills",
+            "2",
+            "--max-episode-steps",
+            "20",
+            "--score",
+            "halfcheetah_not_flipped",
+            "--region",
+            "east",
+            "--out",
+            str(out),
+        ]
+    )
     report = json.loads((out / "metrics.json").read_text())
     assert set(report["metrics"]) == {
-        "state_coverage", "flip_percentage", "upside_down_percentage", "mean_max_abs_pitch", "region_share",
-        "region_state_share", "safe_state_coverage", "mean_score", "mean_episode_length",
+        "state_coverage",
+        "flip_percentage",
+        "upside_down_percentage",
+        "mean_max_abs_pitch",
+        "region_share",
+        "region_state_share",
+        "safe_state_coverage",
+        "mean_score",
+        "mean_episode_length",
     }
     assert report["metrics"]["mean_episode_length"] == 20.0
     assert report["settings"]["skill_space"] == "ContinuousSkills(dim=4)" and report["settings"]["algo"] == "FoG"
@@ -45,8 +69,23 @@ def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
 
 
 def test_cli_gif_video(cheetah_model, tmp_path):
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2", "--video-skills", "1",
-          "--video-format", "gif", "--max-episode-steps", "10", "--out", str(tmp_path)])
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "2",
+            "--video-skills",
+            "1",
+            "--video-format",
+            "gif",
+            "--max-episode-steps",
+            "10",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     frames = iio.imread(tmp_path / "skills.gif", plugin="pillow")
     assert frames.ndim == 4 and frames.shape[-1] in (3, 4)
 
@@ -111,9 +150,26 @@ def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp
 
     titles = []
     plot = saved_models.plot_skill_trajectories
-    monkeypatch.setattr(saved_models, "plot_skill_trajectories", lambda *args, **kwargs: titles.append(kwargs["title"]) or plot(*args, **kwargs))
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "0",
-          "--max-episode-steps", "10", "--out", str(tmp_path)])
+    monkeypatch.setattr(
+        saved_models,
+        "plot_skill_trajectories",
+        lambda *args, **kwargs: titles.append(kwargs["title"]) or plot(*args, **kwargs),
+    )
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "4",
+            "--video-skills",
+            "0",
+            "--max-episode-steps",
+            "10",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     report = json.loads((tmp_path / "metrics.json").read_text())
     method, metrics, machine = titles[0].splitlines()
     assert method == "FoG, 160 steps, sb3_fog/HalfCheetah-v0"
@@ -127,9 +183,26 @@ def test_the_video_labels_each_skill(cheetah_model, tmp_path, monkeypatch):
     from sb3_fog.evaluation.video import record_skill_video
 
     calls = []
-    monkeypatch.setattr(saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs))
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "3", "--video-skills", "2",
-          "--video-format", "gif", "--max-episode-steps", "4", "--out", str(tmp_path)])
+    monkeypatch.setattr(
+        saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs)
+    )
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "3",
+            "--video-skills",
+            "2",
+            "--video-format",
+            "gif",
+            "--max-episode-steps",
+            "4",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert calls[0]["labels"] == ["skill 0", "skill 1"] and (tmp_path / "skills.gif").is_file()
 
 
@@ -147,8 +220,14 @@ def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
     corner = labelled[4:16, 0:40]
     assert (corner > 200).all(axis=2).any() and (corner == 0).all(axis=2).any()  # light text on a dark box
     with pytest.raises(ValueError, match="a label per recorded skill"):
-        record_skill_video(None, "sb3_fog/HalfCheetah-v0", np.eye(4, dtype=np.float32)[:2], "x.gif", labels=["one"],
-                           skill_space=make_skill_space(4))
+        record_skill_video(
+            None,
+            "sb3_fog/HalfCheetah-v0",
+            np.eye(4, dtype=np.float32)[:2],
+            "x.gif",
+            labels=["one"],
+            skill_space=make_skill_space(4),
+        )
 
 
 def test_the_committed_models_pickle_only_core_modules():

@@ -22,8 +22,12 @@ def test_passes_the_env_checkers_and_holds_no_phi():
 
 
 def test_keeps_the_task_reward_and_scores_the_raw_state():
-    env = SkillEnv(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, score=point_north(alpha=0.25),
-                   state_normalization=StateStatistics((0.0, 0.0), (2.0, 2.0)))
+    env = SkillEnv(
+        gym.make("sb3_fog/PointNav-v0"),
+        skill_dim=2,
+        score=point_north(alpha=0.25),
+        state_normalization=StateStatistics((0.0, 0.0), (2.0, 2.0)),
+    )
     env.reset(seed=0)
     obs, reward, _, _, info = env.step(np.array([0.0, -1.0], dtype=np.float32))
     assert reward == info["task_reward"]  # the env's own reward passes through
@@ -53,7 +57,9 @@ def test_gives_the_same_observations_and_infos_as_a_fog_wrapper():
 def test_spec_rebuilds_the_stack_and_goes_to_json():
     from gymnasium.envs.registration import EnvSpec
 
-    env = SkillEnv(gym.make("sb3_fog/PointNav-v0"), skills=DiscreteSkills(3), state_normalization=StateStatistics((0.0, 1.0), (2.0, 4.0)))
+    env = SkillEnv(
+        gym.make("sb3_fog/PointNav-v0"), skills=DiscreteSkills(3), state_normalization=StateStatistics((0.0, 1.0), (2.0, 4.0))
+    )
     assert [wrapper.name for wrapper in env.spec.additional_wrappers] == ["SkillEnv"]
     rebuilt = gym.make(EnvSpec.from_json(env.spec.to_json()))
     assert rebuilt.observation_space == env.observation_space
@@ -94,8 +100,17 @@ def test_a_method_trains_and_is_evaluated_on_skill_envs_alone(tmp_path):
 
     env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())
     eval_env = SkillEnv(gym.make("sb3_fog/PointNav-v0", max_episode_steps=20), skill_dim=2, score=point_north())
-    model = METRA("MlpPolicy", env, learning_starts=40, batch_size=16, gradient_steps=1, train_freq=(20, "step"),
-                  policy_kwargs={"net_arch": [16]}, phi_net_arch=(16,), seed=0)
+    model = METRA(
+        "MlpPolicy",
+        env,
+        learning_starts=40,
+        batch_size=16,
+        gradient_steps=1,
+        train_freq=(20, "step"),
+        policy_kwargs={"net_arch": [16]},
+        phi_net_arch=(16,),
+        seed=0,
+    )
     callback = SkillEvaluationCallback(eval_env, eval_freq=40, n_skills=2, log_dir=tmp_path)
     model.learn(80, callback=callback)
     assert callback.last_evaluation is not None and model.num_timesteps == 80

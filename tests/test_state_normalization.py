@@ -69,8 +69,13 @@ def test_preset_statistics_match_fresh_random_rollouts():
 
 
 def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
-    env = FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2, state_normalization=HALF, phi_net_arch=(8,),
-                     score=every_state_desirable())
+    env = FoGWrapper(
+        gym.make("sb3_fog/PointNav-v0"),
+        skill_dim=2,
+        state_normalization=HALF,
+        phi_net_arch=(8,),
+        score=every_state_desirable(),
+    )
     model = tiny_fog(env).learn(100)
     assert model.state_normalization == HALF
     model.save(tmp_path / "model.zip")
@@ -83,8 +88,13 @@ def test_the_model_saves_its_statistics_and_refuses_another_env(tmp_path):
 def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
     from sb3_fog.applications.saved_models import evaluate_saved_model
 
-    env = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
-                     state_normalization="preset", phi_net_arch=(8,), score=every_state_desirable())
+    env = FoGWrapper(
+        gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20),
+        skill_dim=2,
+        state_normalization="preset",
+        phi_net_arch=(8,),
+        score=every_state_desirable(),
+    )
     model = tiny_fog(env).learn(100)
     model.save(tmp_path / "new.zip")
     del model.state_normalization  # as in files saved before the model kept its statistics
@@ -94,8 +104,13 @@ def test_evaluation_of_a_file_without_statistics_takes_the_preset(tmp_path):
     old_as_preset = evaluate_saved_model(tmp_path / "old.zip", out_dir=tmp_path / "b", state_normalization="preset", **common)
     assert new["metrics"] == old_as_preset["metrics"]
     assert new["settings"]["state_normalization"] is not None
-    other = FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2, phi_net_arch=(8,),
-                       state_normalization=StateStatistics((0.0,) * 18, (2.0,) * 18), score=every_state_desirable())
+    other = FoGWrapper(
+        gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20),
+        skill_dim=2,
+        phi_net_arch=(8,),
+        state_normalization=StateStatistics((0.0,) * 18, (2.0,) * 18),
+        score=every_state_desirable(),
+    )
     tiny_fog(other).learn(100).save(tmp_path / "other.zip")
     with pytest.raises(ValueError, match="other state statistics"):
         evaluate_saved_model(tmp_path / "other.zip", out_dir=tmp_path / "c", state_normalization="preset", **common)
@@ -105,8 +120,12 @@ def test_load_with_an_env_checks_its_normalisation_as_set_env_does(tmp_path):
     # A preset-trained model loaded onto raw states would train on them without a word (SB3's load
     # attaches the env without set_env); load must refuse it, and still work without an env.
     def cheetah(state_normalization):
-        return FoGWrapper(gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20), skill_dim=2,
-                          state_normalization=state_normalization, phi_net_arch=(8,))
+        return FoGWrapper(
+            gym.make("sb3_fog/HalfCheetah-v0", max_episode_steps=20),
+            skill_dim=2,
+            state_normalization=state_normalization,
+            phi_net_arch=(8,),
+        )
 
     tiny_fog(cheetah("preset")).save(tmp_path / "preset.zip")
     with pytest.raises(ValueError, match="the model was trained with StateStatistics"):

@@ -26,7 +26,11 @@ def runtime_errors() -> tuple[type[BaseException], ...]:
     from sb3_fog.scores.clip import CLIPWeightsError
 
     errors: tuple[type[BaseException], ...] = (
-        ScoreError, CLIPWeightsError, RenderingUnavailable, RenderingBackendError, MissingExtra
+        ScoreError,
+        CLIPWeightsError,
+        RenderingUnavailable,
+        RenderingBackendError,
+        MissingExtra,
     )
     try:
         from sb3_fog.llm.score_files import ScoreRejected

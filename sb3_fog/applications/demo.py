@@ -152,10 +152,16 @@ def main(argv: list[str] | None = None, prog: str = "sb3-fog demo") -> None:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--timesteps", type=int, default=12_000, help="env steps per method")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=None, help="where to write the figure (default demo_skills.png, "
-                        "or halfcheetah_skills.png with --pretrained)")
-    parser.add_argument("--pretrained", action="store_true",
-                        help="train nothing: evaluate the committed HalfCheetah models (METRA, FoG) under models/")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="where to write the figure (default demo_skills.png, or halfcheetah_skills.png with --pretrained)",
+    )
+    parser.add_argument(
+        "--pretrained",
+        action="store_true",
+        help="train nothing: evaluate the committed HalfCheetah models (METRA, FoG) under models/",
+    )
     args = parser.parse_args(argv)
     th.set_num_threads(1)  # small MLPs: 1 thread is much faster than 2 on small CPUs
     if args.pretrained:

@@ -66,7 +66,9 @@ class GoalReaching(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def position(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         state = info.get(self.layout.state_key, obs if self.layout.state_key == RAW_OBSERVATION else None)
         if state is None:
-            raise KeyError(f"GoalReaching reads the position from info[{self.layout.state_key!r}], which the env does not give")
+            raise KeyError(
+                f"GoalReaching reads the position from info[{self.layout.state_key!r}], which the env does not give"
+            )
         return np.asarray(state, dtype=np.float32)[list(self.layout.position_dims)]
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:

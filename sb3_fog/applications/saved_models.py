@@ -259,7 +259,10 @@ def evaluate_saved_model(
     base = make_env(spec, **make_kwargs)
     # The model's own state statistics (METRA-style normalisation), so that it sees what it trained on.
     env: gym.Env = SkillEnv(  # rollouts ignore rewards: no phi
-        base, skills=skill_space, score=READY_SCORES[score]() if score else None, state_normalization=statistics,
+        base,
+        skills=skill_space,
+        score=READY_SCORES[score]() if score else None,
+        state_normalization=statistics,
     )
     if skill_free:
         env = SkillFreeObservation(env, base.observation_space)
@@ -348,8 +351,14 @@ def _write_video(
     labels = [f"skill {index}" for index in range(len(skills))]
     try:
         return record_skill_video(
-            model, render_spec_of(env), skills, out / f"skills.{video_format}", max_skills=n, labels=labels,
-            skill_space=skill_space_of(env), seed=seed,
+            model,
+            render_spec_of(env),
+            skills,
+            out / f"skills.{video_format}",
+            max_skills=n,
+            labels=labels,
+            skill_space=skill_space_of(env),
+            seed=seed,
             state_normalization=state_normalization_of(env),  # the states the evaluation fed the policy
         )
     except RenderingUnavailable as error:
@@ -372,8 +381,12 @@ def build_parser(prog: str = "sb3-fog eval") -> argparse.ArgumentParser:
     parser.add_argument("--video-format", choices=("mp4", "gif"), default="mp4")
     parser.add_argument("--max-episode-steps", type=int, default=None, help="override the env's episode length")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--state-normalization", choices=("preset",), default=None,
-                        help="the model saw preset-normalised states (only for files that do not store their statistics)")
+    parser.add_argument(
+        "--state-normalization",
+        choices=("preset",),
+        default=None,
+        help="the model saw preset-normalised states (only for files that do not store their statistics)",
+    )
     return parser
 
 
@@ -389,10 +402,20 @@ def main(argv: list[str] | None = None, prog: str = "sb3-fog eval") -> None:
     try:
         with reported_errors(parser.prog):
             report = evaluate_saved_model(
-                args.model, args.env, out_dir=args.out, algo=args.algo, skill_dim=args.skill_dim,
-                discrete=args.discrete, region=args.region, score=args.score, n_skills=args.n_skills,
-                video_skills=args.video_skills, video_format=args.video_format,
-                max_episode_steps=args.max_episode_steps, seed=args.seed, state_normalization=args.state_normalization,
+                args.model,
+                args.env,
+                out_dir=args.out,
+                algo=args.algo,
+                skill_dim=args.skill_dim,
+                discrete=args.discrete,
+                region=args.region,
+                score=args.score,
+                n_skills=args.n_skills,
+                video_skills=args.video_skills,
+                video_format=args.video_format,
+                max_episode_steps=args.max_episode_steps,
+                seed=args.seed,
+                state_normalization=args.state_normalization,
             )
     except (FileNotFoundError, ValueError, KeyError) as error:
         parser.error(str(error))

@@ -218,4 +218,3 @@ class SkillEvaluationCallback(BaseCallback):
         if self.verbose >= 1:
             print(f"Skill video written to {path}")
         return path
-

@@ -151,9 +151,7 @@ def _plot_xy(axis, evaluation: SkillEvaluation, layout: StateLayout, colors: np.
     axis.grid(True, lw=0.3, alpha=0.5)
 
 
-def _plot_x_over_skill(
-    axis, evaluation: SkillEvaluation, layout: StateLayout, colors: np.ndarray, order: np.ndarray
-) -> None:
+def _plot_x_over_skill(axis, evaluation: SkillEvaluation, layout: StateLayout, colors: np.ndarray, order: np.ndarray) -> None:
     (x_dim,) = layout.position_dims
     any_flip = False
     for row, index in enumerate(order):

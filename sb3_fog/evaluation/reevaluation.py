@@ -73,7 +73,9 @@ def recorded_metrics(run_dir: str | Path) -> dict[str, float]:
     metrics = report.get("metrics") if isinstance(report, dict) else None
     if not isinstance(metrics, dict):
         return {}
-    return {key: float(value) for key, value in metrics.items() if isinstance(value, (int, float)) and not isinstance(value, bool)}
+    return {
+        key: float(value) for key, value in metrics.items() if isinstance(value, (int, float)) and not isinstance(value, bool)
+    }
 
 
 def recorded_comparison(now: dict[str, float], recorded: dict[str, float]) -> str | None:

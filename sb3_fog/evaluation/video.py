@@ -216,7 +216,13 @@ def open_video_writer(path: Path, fps: float, crf: int = DEFAULT_CRF, preset: st
         # yuv420p (the only format every browser decodes) and the index (moov) before the frames, so
         # that a browser plays the file as it arrives; quality=None, or imageio would add its own -crf.
         return imageio.get_writer(
-            path, format="FFMPEG", mode="I", fps=fps, codec="libx264", quality=None, pixelformat="yuv420p",
+            path,
+            format="FFMPEG",
+            mode="I",
+            fps=fps,
+            codec="libx264",
+            quality=None,
+            pixelformat="yuv420p",
             output_params=["-crf", str(crf), "-preset", preset, "-movflags", "+faststart"],
         )
     # GIF frame durations are in milliseconds (stored in 10 ms steps); loop=0 repeats forever.

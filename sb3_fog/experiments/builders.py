@@ -36,7 +36,6 @@ __all__ = [
 ]
 
 
-
 def _make_base(config: ExperimentConfig) -> gym.Env:
     # A SubprocVecEnv worker is a new process: its registries lack the user's id and layout.
     prepare_env(config.env)
@@ -118,7 +117,11 @@ def build_eval_env(config: ExperimentConfig, score: Score | None) -> gym.Env:
     base = _make_base(config)
     # validation allows state_normalization for skill methods only
     wrapped: gym.Env = SkillEnv(
-        base, skills=skills, score=scoring, score_every=env.score_every, score_key=env.score_key,
+        base,
+        skills=skills,
+        score=scoring,
+        score_every=env.score_every,
+        score_key=env.score_key,
         state_normalization=_statistics(config),
     )
     if not learns_skills:

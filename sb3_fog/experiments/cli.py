@@ -63,9 +63,15 @@ EXIT_FAILED_RUNS = 1
 #: Commands that are another module's command line: name -> (the module, whose ``main(argv, prog)``
 #: parses the rest of the arguments; the command's help in ``sb3-fog --help``).
 ROUTED: dict[str, tuple[str, str]] = {
-    "demo": ("sb3_fog.applications.demo", "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)"),
+    "demo": (
+        "sb3_fog.applications.demo",
+        "METRA vs FoG vs random on the point env, or the committed HalfCheetah models (--pretrained)",
+    ),
     "llm-score": ("sb3_fog.llm.__main__", "an LLM-written state score: generate it, check a saved one, print the prompt"),
-    "dodont": ("sb3_fog.experiments.dodont_command", "DoDont: record do / don't demonstrations, train the instruction network"),
+    "dodont": (
+        "sb3_fog.experiments.dodont_command",
+        "DoDont: record do / don't demonstrations, train the instruction network",
+    ),
     "judge": ("sb3_fog.judge.__main__", "the human-judge kit: export, serve and tally a questionnaire"),
 }
 
@@ -93,8 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     train.add_argument("--no-progress-bar", action="store_true", help="no progress bar (same as --set progress_bar=false)")
 
-    commands.add_parser("eval", help="evaluate a saved model: metrics.json, skills.png, a video (sb3-fog eval --help)",
-                        add_help=False)
+    commands.add_parser(
+        "eval", help="evaluate a saved model: metrics.json, skills.png, a video (sb3-fog eval --help)", add_help=False
+    )
 
     sweep = commands.add_parser("sweep", help="run a grid of settings x methods x seeds")
     sweep.add_argument("sweep", help="a sweep YAML file")
@@ -242,8 +249,14 @@ def _eval(argv: list[str]) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    runs = expand_sweep(args.sweep, profile=args.profile, overrides=args.overrides, seeds=args.seeds, methods=args.methods,
-                         settings=args.settings)
+    runs = expand_sweep(
+        args.sweep,
+        profile=args.profile,
+        overrides=args.overrides,
+        seeds=args.seeds,
+        methods=args.methods,
+        settings=args.settings,
+    )
     name = load_yaml(args.sweep)["name"]
     out = Path(args.out) if args.out else Path("runs") / str(name)
     if args.dry_run:

@@ -69,13 +69,15 @@ def record(args: argparse.Namespace) -> dict:
         raise SystemExit(f"{args.model}: {error}") from error
     skills = model.skill_space if model is not None else None
     score = build_score(ScoreConfig(name=args.keep_score)) if args.keep_score else None
-    env = SkillEnv(gym.make(args.env), skills=skills, skill_dim=args.skill_dim or 2, score=score,
-                   state_normalization=statistics)
+    env = SkillEnv(
+        gym.make(args.env), skills=skills, skill_dim=args.skill_dim or 2, score=score, state_normalization=statistics
+    )
     candidates = args.candidates if args.keep else args.episodes
     chosen = env.skill_space.evaluation_skills(candidates, np.random.default_rng(args.seed))
     try:
-        episodes = record_demonstrations(model, env, chosen, seed=args.seed, frames_key=args.frames_key,
-                                         keep=args.keep, max_episodes=args.episodes)
+        episodes = record_demonstrations(
+            model, env, chosen, seed=args.seed, frames_key=args.frames_key, keep=args.keep, max_episodes=args.episodes
+        )
     except ValueError as error:
         raise SystemExit(str(error)) from error
     env.close()
@@ -85,8 +87,14 @@ def record(args: argparse.Namespace) -> dict:
     if score is not None:  # the judge's verdict on every reached state, for DoDont+ (train --relabel-recorded)
         arrays.update({f"scores_{i}": episode.scores for i, episode in enumerate(episodes)})
     np.savez_compressed(out, **arrays)
-    return {"out": str(out), "episodes": len(episodes), "frames_per_episode": int(episodes[0].frames.shape[0]),
-            "candidates": candidates, "keep": args.keep, "scores": args.keep_score}
+    return {
+        "out": str(out),
+        "episodes": len(episodes),
+        "frames_per_episode": int(episodes[0].frames.shape[0]),
+        "candidates": candidates,
+        "keep": args.keep,
+        "scores": args.keep_score,
+    }
 
 
 def judged_pairs(
@@ -101,7 +109,13 @@ def judged_pairs(
         do_scores, dont_scores = load_episodes(args.do, "scores"), load_episodes(args.dont, "scores")
     except ValueError as error:
         raise SystemExit(f"{error}: record with --keep-score to store them") from error
-    return do_pairs, dont_pairs, np.concatenate(do_scores) > 0.5, np.concatenate(dont_scores) > 0.5, "the scores stored by record"
+    return (
+        do_pairs,
+        dont_pairs,
+        np.concatenate(do_scores) > 0.5,
+        np.concatenate(dont_scores) > 0.5,
+        "the scores stored by record",
+    )
 
 
 def train(args: argparse.Namespace) -> dict:
@@ -133,45 +147,72 @@ def train(args: argparse.Namespace) -> dict:
     else:
         do_pairs, dont_pairs = frame_pairs(do_episodes), frame_pairs(dont_episodes)
     network, report = train_instruction_network(
-        do_pairs, dont_pairs, target_accuracy=args.target_accuracy, batch_size=args.batch_size,
-        max_steps=args.max_steps, device=args.device, seed=args.seed, progress_bar=not args.no_progress,
+        do_pairs,
+        dont_pairs,
+        target_accuracy=args.target_accuracy,
+        batch_size=args.batch_size,
+        max_steps=args.max_steps,
+        device=args.device,
+        seed=args.seed,
+        progress_bar=not args.no_progress,
     )
     if relabelling:  # DoDont+: how right the network is by the judge (the paper's ~70%), not by its noisy labels
         metadata["relabelling"]["network_accuracy"] = pair_accuracy(network, judged, verdicts)
     save_instruction_network(network, args.out, report, **metadata)
-    return {"out": str(args.out), "steps": report.steps, "accuracy": report.accuracy,
-            "reached_target": report.reached_target, **metadata}
+    return {
+        "out": str(args.out),
+        "steps": report.steps,
+        "accuracy": report.accuracy,
+        "reached_target": report.reached_target,
+        **metadata,
+    }
 
 
 def build_parser(prog: str = "sb3-fog dodont") -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     rec = commands.add_parser("record", help="record demonstration videos from a saved model or random actions")
     rec.add_argument("--model", default=None, help="a saved FoG / METRA / LSD / DoDont model (.zip)")
     rec.add_argument("--skill-dim", type=int, default=None, help="random actions with this many skill dims (no model)")
-    rec.add_argument("--env", required=True, help="env id (pixel env, or sb3_fog/HalfCheetahFrames-v0 with --frames-key frames)")
+    rec.add_argument(
+        "--env", required=True, help="env id (pixel env, or sb3_fog/HalfCheetahFrames-v0 with --frames-key frames)"
+    )
     rec.add_argument("--frames-key", default="state", help="info entry with the frames: state (pixel envs) or frames")
     rec.add_argument("--episodes", type=int, default=4, help="videos to record (DoDont: 4)")
-    rec.add_argument("--keep", choices=("desirable", "undesirable"), default=None,
-                     help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere, "
-                          "the most desirable / undesirable first")
+    rec.add_argument(
+        "--keep",
+        choices=("desirable", "undesirable"),
+        default=None,
+        help="keep only episodes that the --keep-score calls desirable throughout / undesirable somewhere, "
+        "the most desirable / undesirable first",
+    )
     rec.add_argument("--keep-score", default=None, help="a ready state score, e.g. halfcheetah_not_flipped")
     rec.add_argument("--candidates", type=int, default=48, help="skills tried when --keep selects (default 48)")
-    rec.add_argument("--state-normalization", choices=("preset",), default=None,
-                     help="the model saw the env's preset-normalised states (only for files that do not store their statistics)")
+    rec.add_argument(
+        "--state-normalization",
+        choices=("preset",),
+        default=None,
+        help="the model saw the env's preset-normalised states (only for files that do not store their statistics)",
+    )
     rec.add_argument("--seed", type=int, default=0)
     rec.add_argument("--out", required=True, help="the .npz to write")
     tr = commands.add_parser("train", help="train the instruction network on do / don't videos")
     tr.add_argument("--do", required=True, nargs="+", help="the 'do' demonstrations (.npz files from record)")
     tr.add_argument("--dont", required=True, nargs="+", help="the 'don't' demonstrations (.npz files from record)")
     tr.add_argument("--relabel-score", default=None, help="DoDont+: relabel pairs by this ready score of the reached frame")
-    tr.add_argument("--relabel-recorded", action="store_true",
-                    help="DoDont+ with the state scores that record --keep-score stored as the judge (CLIP's stand-in)")
-    tr.add_argument("--label-accuracy", type=float, default=PAPER_LABEL_ACCURACY,
-                    help="DoDont+: keep each of the judge's labels with this probability, flip it otherwise (default "
-                         f"{PAPER_LABEL_ACCURACY:g}: the paper's CLIP labels are about 70%% right; 1: the judge's verdicts as "
-                         "they are, e.g. a real CLIP, or the clean relabelling of the committed DoDont+ results)")
+    tr.add_argument(
+        "--relabel-recorded",
+        action="store_true",
+        help="DoDont+ with the state scores that record --keep-score stored as the judge (CLIP's stand-in)",
+    )
+    tr.add_argument(
+        "--label-accuracy",
+        type=float,
+        default=PAPER_LABEL_ACCURACY,
+        help="DoDont+: keep each of the judge's labels with this probability, flip it otherwise (default "
+        f"{PAPER_LABEL_ACCURACY:g}: the paper's CLIP labels are about 70%% right; 1: the judge's verdicts as "
+        "they are, e.g. a real CLIP, or the clean relabelling of the committed DoDont+ results)",
+    )
     tr.add_argument("--target-accuracy", type=float, default=0.97)
     tr.add_argument("--batch-size", type=int, default=1024)
     tr.add_argument("--max-steps", type=int, default=5000)

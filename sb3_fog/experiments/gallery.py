@@ -94,8 +94,16 @@ DEFAULT_CRF = 25
 DEFAULT_PRESET = "veryslow"
 #: The order of the metrics in the header and the curves; others follow alphabetically.
 METRIC_ORDER = (
-    "state_coverage", "flip_percentage", "upside_down_percentage", "region_share", "region_state_share",
-    "safe_state_coverage", "task_coverage", "mean_score", "mean_max_abs_pitch", "mean_episode_length",
+    "state_coverage",
+    "flip_percentage",
+    "upside_down_percentage",
+    "region_share",
+    "region_state_share",
+    "safe_state_coverage",
+    "task_coverage",
+    "mean_score",
+    "mean_max_abs_pitch",
+    "mean_episode_length",
 )
 _COLOR_BAR = 4  # the skill-coloured bar sb3_fog.evaluation.video puts above each frame
 _PLOT_DPI = 80
@@ -282,7 +290,8 @@ def ordered_metrics(names: Sequence[str]) -> list[str]:
 def scalar_metrics(row: dict[str, Any]) -> dict[str, float]:
     """The finite numbers of a metrics mapping (lists, strings, ``timesteps`` and booleans left out)."""
     return {
-        key: float(value) for key, value in row.items()
+        key: float(value)
+        for key, value in row.items()
         if key != "timesteps" and isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     }
 
@@ -356,9 +365,17 @@ def record_animations(
             path = Path(folder) / f"skill_{index}.{settings.format}"
             try:
                 record_skill_video(
-                    model, factory, trajectory.skill[None], path, fps=settings.fps, max_skills=1,
-                    skill_space=skill_space, seed=seed + index, frame_every=settings.frame_every(longest),
-                    crf=settings.crf, preset=settings.preset,
+                    model,
+                    factory,
+                    trajectory.skill[None],
+                    path,
+                    fps=settings.fps,
+                    max_skills=1,
+                    skill_space=skill_space,
+                    seed=seed + index,
+                    frame_every=settings.frame_every(longest),
+                    crf=settings.crf,
+                    preset=settings.preset,
                 )
             except (RenderingUnavailable, RenderingBackendError) as error:
                 return [None] * len(evaluation.trajectories), f"{type(error).__name__}: {first_line(error)}"
@@ -604,8 +621,10 @@ def animation_html(card: Card, settings: AnimationSettings) -> str:
         return '<div class="missing">no animation</div>'
     size = f'width="{settings.width}" height="{settings.height + _COLOR_BAR}"'
     if settings.is_video:
-        return (f'<video class="anim" src="{card.animation}" {size} autoplay loop muted playsinline '
-                f'aria-label="skill {card.index} rollout">skill {card.index} rollout (an H.264 video)</video>')
+        return (
+            f'<video class="anim" src="{card.animation}" {size} autoplay loop muted playsinline '
+            f'aria-label="skill {card.index} rollout">skill {card.index} rollout (an H.264 video)</video>'
+        )
     return f'<img class="anim" src="{card.animation}" {size} alt="skill {card.index} rollout">'
 
 
@@ -632,7 +651,9 @@ def curves_html(curves: list[tuple[str, str]], has_file: bool) -> str:
         for name, uri in curves
     )
     note = f"Periodic evaluations during training ({esc(EVALUATIONS_FILE)}); the star is the final evaluation."
-    return f'<section id="curves"><h2>Training curves</h2><p class="note">{note}</p><div class="curves">{figures}</div></section>'
+    return (
+        f'<section id="curves"><h2>Training curves</h2><p class="note">{note}</p><div class="curves">{figures}</div></section>'
+    )
 
 
 @dataclass
@@ -696,7 +717,9 @@ def header_html(content: PageContent) -> str:
         )
         parts.append(chips_html(content.run_metrics))
     cpu = esc(content.cpu or cpu_name())
-    parts.append(f'<p class="chips-label">this page, re-evaluated on {cpu} ({len(content.cards)} skills, seed {content.seed})</p>')
+    parts.append(
+        f'<p class="chips-label">this page, re-evaluated on {cpu} ({len(content.cards)} skills, seed {content.seed})</p>'
+    )
     parts.append(chips_html(content.page_metrics))
     note = comparison_note(content)
     if note:
@@ -715,12 +738,16 @@ def comparison_note(content: PageContent) -> str | None:
     if not content.run_metrics:
         return None
     if len(content.cards) != content.config.eval.n_skills or content.seed != eval_seed(content.config):
-        return ("The page's skills are not those of the run's final evaluation (another number of skills or "
-                "another seed), so its metrics measure other rollouts.")
+        return (
+            "The page's skills are not those of the run's final evaluation (another number of skills or "
+            "another seed), so its metrics measure other rollouts."
+        )
     if not differs(content.page_metrics, content.run_metrics):
         return None
-    return (f"The page repeats the run's final evaluation (same skills and reset seeds) and its metrics differ: "
-            f"{WHY_THEY_DIFFER} (docs/evaluation.md, \"Re-evaluating a saved model\").")
+    return (
+        f"The page repeats the run's final evaluation (same skills and reset seeds) and its metrics differ: "
+        f'{WHY_THEY_DIFFER} (docs/evaluation.md, "Re-evaluating a saved model").'
+    )
 
 
 def page_html(content: PageContent) -> str:
@@ -730,8 +757,10 @@ def page_html(content: PageContent) -> str:
     warning = ""
     n_animated = sum(card.animation is not None for card in content.cards)
     if n_animated < len(content.cards):
-        warning = (f'<p class="warning" id="animations-missing">Animations are missing: '
-                   f'{esc(content.animation_note or "they could not be rendered")}</p>')
+        warning = (
+            f'<p class="warning" id="animations-missing">Animations are missing: '
+            f"{esc(content.animation_note or 'they could not be rendered')}</p>"
+        )
     cards = "".join(card_html(card, content.discrete, content.settings) for card in content.cards)
     generated = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     return (
@@ -741,7 +770,7 @@ def page_html(content: PageContent) -> str:
         f"{header_html(content)}<main>"
         f'<section id="skills"><h2>Skills</h2><p class="note">One rollout per evaluation skill (deterministic policy; '
         f"episode i is reset with seed {content.seed} + i): its animation, its trajectory (axes shared by all cards) "
-        f"and the score f(s) of each step.</p>{warning}<div class=\"grid\">{cards}</div></section>"
+        f'and the score f(s) of each step.</p>{warning}<div class="grid">{cards}</div></section>'
         f'<section id="overview" class="overview"><h2>All skills</h2><img src="{content.overview}" alt="all skills"></section>'
         f"{curves_html(content.curves, content.has_evaluations)}</main>"
         f"<footer>sb3-fog gallery of {esc(content.model_path)} · {esc(generated)}</footer></body></html>\n"
@@ -791,7 +820,9 @@ def build_gallery(
         check_observations(model, env, config)
         layout = layout_of(env)
         region = eval_region(config)
-        evaluation = evaluate_skills(model, env, n_skills=n_skills, layout=layout, region=region, seed=seed, safe_region=region)
+        evaluation = evaluate_skills(
+            model, env, n_skills=n_skills, layout=layout, region=region, seed=seed, safe_region=region
+        )
         skill_space: SkillSpace = skill_space_of(env)
         if gl_problem is None:
             factory = render_env_factory(env, config, settings)
@@ -808,8 +839,12 @@ def build_gallery(
     page = out / PAGE_FILE
     page.write_text(page_html(content), encoding="utf-8")
     return GalleryResult(
-        path=page, n_skills=n_skills, n_animations=sum(a is not None for a in animations), animation_note=note,
-        size_bytes=page.stat().st_size, seconds=time.perf_counter() - started,
+        path=page,
+        n_skills=n_skills,
+        n_animations=sum(a is not None for a in animations),
+        animation_note=note,
+        size_bytes=page.stat().st_size,
+        seconds=time.perf_counter() - started,
     )
 
 
@@ -834,12 +869,21 @@ def _page_content(
     rows = read_evaluations(run_dir / EVALUATIONS_FILE)
     discrete = isinstance(skill_space, DiscreteSkills)
     return PageContent(
-        config=config, run_name=run_dir.resolve().name, model_path=path, steps=steps, run_metrics=run_metrics,
+        config=config,
+        run_name=run_dir.resolve().name,
+        model_path=path,
+        steps=steps,
+        run_metrics=run_metrics,
         page_metrics=evaluation.metrics(),
         cards=make_cards(evaluation, layout, discrete, animations, has_score=config.score is not None),
         overview=overview_figure(evaluation, layout, discrete),
-        curves=curve_figures(rows, run_metrics, steps), has_evaluations=(run_dir / EVALUATIONS_FILE).is_file(),
-        animation_note=note, settings=settings, seed=seed, discrete=discrete, skill_space=skill_space,
+        curves=curve_figures(rows, run_metrics, steps),
+        has_evaluations=(run_dir / EVALUATIONS_FILE).is_file(),
+        animation_note=note,
+        settings=settings,
+        seed=seed,
+        discrete=discrete,
+        skill_space=skill_space,
     )
 
 
@@ -852,12 +896,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", help="a model.zip inside a run folder (with the config.yaml of sb3-fog train)")
     parser.add_argument("--out", default=None, help="the page's folder (default: gallery/ in the run folder)")
     parser.add_argument("--skills", type=int, default=None, help="evaluation skills (default: the run's eval.n_skills)")
-    parser.add_argument("--frames", type=int, default=DEFAULT_FRAMES, help=f"most frames per animation (default {DEFAULT_FRAMES})")
-    parser.add_argument("--fps", type=float, default=DEFAULT_FPS, help=f"animation frames per second (default {DEFAULT_FPS:g})")
-    parser.add_argument("--width", type=int, default=DEFAULT_WIDTH, help=f"animation width in pixels (default {DEFAULT_WIDTH})")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the skills and resets (default: the run's evaluation seed)")
     parser.add_argument(
-        "--format", choices=sorted(ANIMATION_FORMATS), default=DEFAULT_FORMAT,
+        "--frames", type=int, default=DEFAULT_FRAMES, help=f"most frames per animation (default {DEFAULT_FRAMES})"
+    )
+    parser.add_argument(
+        "--fps", type=float, default=DEFAULT_FPS, help=f"animation frames per second (default {DEFAULT_FPS:g})"
+    )
+    parser.add_argument(
+        "--width", type=int, default=DEFAULT_WIDTH, help=f"animation width in pixels (default {DEFAULT_WIDTH})"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed of the skills and resets (default: the run's evaluation seed)"
+    )
+    parser.add_argument(
+        "--format",
+        choices=sorted(ANIMATION_FORMATS),
+        default=DEFAULT_FORMAT,
         help=f"animation format (default {DEFAULT_FORMAT}: H.264, ~1/10 of a gif's bytes; gif: an animated image)",
     )
 
@@ -874,7 +928,11 @@ def run_command(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path(args.model).parent / "gallery"
     settings = AnimationSettings(frames=args.frames, fps=args.fps, width=args.width, format=args.format)
     result = build_gallery(
-        args.model, out, n_skills=args.skills, settings=settings, seed=args.seed,
+        args.model,
+        out,
+        n_skills=args.skills,
+        settings=settings,
+        seed=args.seed,
         warn=lambda message: print(f"sb3-fog gallery: warning: {message}", file=sys.stderr),
     )
     print(

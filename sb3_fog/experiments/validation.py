@@ -238,7 +238,9 @@ def _check_statistics(mean: Any, std: Any) -> None:
         if bad is not None:
             raise ConfigError(key, f"must be finite numbers; index {bad} is {values[bad]}")
     if len(mean) != len(std):
-        raise ConfigError("env.state_normalization.std", f"has {len(std)} values but mean has {len(mean)}: one each per state dimension")
+        raise ConfigError(
+            "env.state_normalization.std", f"has {len(std)} values but mean has {len(mean)}: one each per state dimension"
+        )
     bad = next((index for index, number in enumerate(std) if number <= 0), None)
     if bad is not None:
         raise ConfigError("env.state_normalization.std", f"must be > 0 (it divides the state); index {bad} is {std[bad]}")
@@ -286,7 +288,9 @@ def _check_fits_observation(env: EnvConfig) -> None:
         if index >= dim:
             raise ConfigError(key, f"reads index {index}, but {env_id}'s observation has {dim} dims (0 to {dim - 1})")
     if given and len(value["mean"]) != dim:
-        raise ConfigError("env.state_normalization.mean", f"has {len(value['mean'])} values, but {env_id}'s observation has {dim} dims")
+        raise ConfigError(
+            "env.state_normalization.mean", f"has {len(value['mean'])} values, but {env_id}'s observation has {dim} dims"
+        )
 
 
 def _check_env_kwargs(env: EnvConfig) -> None:

@@ -41,7 +41,9 @@ class FRSAC(SAC):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        **SAC.policy_aliases, "MlpPolicy": MetraPolicy, "CnnPolicy": MetraCnnPolicy,
+        **SAC.policy_aliases,
+        "MlpPolicy": MetraPolicy,
+        "CnnPolicy": MetraCnnPolicy,
     }
 
     def __init__(
@@ -63,10 +65,20 @@ class FRSAC(SAC):
     ) -> None:
         # METRA's timeouts: SB3 bootstraps through a time limit unless the buffer ignores it
         buffer_kwargs = {"handle_timeout_termination": not terminal_on_timeout, **(replay_buffer_kwargs or {})}
-        super().__init__(policy, env, learning_rate=learning_rate, learning_starts=learning_starts,  # type: ignore[arg-type]
-                         batch_size=batch_size, train_freq=train_freq, gradient_steps=gradient_steps,
-                         ent_coef=ent_coef, target_entropy=target_entropy, replay_buffer_kwargs=buffer_kwargs,
-                         _init_setup_model=False, **kwargs)
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            learning_starts=learning_starts,  # type: ignore[arg-type]
+            batch_size=batch_size,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            ent_coef=ent_coef,
+            target_entropy=target_entropy,
+            replay_buffer_kwargs=buffer_kwargs,
+            _init_setup_model=False,
+            **kwargs,
+        )
         self.sample_policy_at_warmup = sample_policy_at_warmup
         self.terminal_on_timeout = terminal_on_timeout
         #: saved with the model, so that its file loads as FR-SAC (sb3_fog.applications.saved_models.load_model), not as SAC
@@ -81,8 +93,6 @@ class FRSAC(SAC):
             self.target_entropy = -float(np.prod(self.action_space.shape)) / 2  # type: ignore[arg-type]
         super()._setup_model()
 
-    def _sample_action(
-        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
         # SB3 takes uniform random actions until learning_starts; METRA samples its initial policy.
         return super()._sample_action(0 if self.sample_policy_at_warmup else learning_starts, action_noise, n_envs)

@@ -17,12 +17,19 @@ PROG = "sb3-fog judge"
 def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     import sb3_fog.judge
 
-    parser = argparse.ArgumentParser(prog=prog, description=sb3_fog.judge.__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog=prog, description=sb3_fog.judge.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     export = commands.add_parser("export", help="videos of two saved models + the questionnaire page")
-    export.add_argument("--model", nargs=2, action="append", metavar=("NAME", "PATH"), required=True,
-                        help="twice: a name and a saved FoG/METRA model")
+    export.add_argument(
+        "--model",
+        nargs=2,
+        action="append",
+        metavar=("NAME", "PATH"),
+        required=True,
+        help="twice: a name and a saved FoG/METRA model",
+    )
     export.add_argument("--env", required=True)
     export.add_argument("--intention", required=True)
     export.add_argument("--pairs", type=int, default=10)

@@ -99,8 +99,17 @@ def export_questionnaire(
     jobs = [(name, index) for name in names for index in range(n_pairs)]
     for job in rng.permutation(len(jobs)):
         name, index = jobs[job]
-        record_skill_video(models[name], env_source, skills[name][index][None], folder / PUBLIC_DIR / videos[name][index],
-                           fps=fps, max_skills=1, render_kwargs=render_kwargs, skill_space=space, seed=seed + index)
+        record_skill_video(
+            models[name],
+            env_source,
+            skills[name][index][None],
+            folder / PUBLIC_DIR / videos[name][index],
+            fps=fps,
+            max_skills=1,
+            render_kwargs=render_kwargs,
+            skill_space=space,
+            seed=seed + index,
+        )
     key = {"intention": intention, "models": names, "pairs": pairs}
     (folder / KEY_FILE).write_text(json.dumps(key, indent=2), encoding="utf-8")
     page = page_path(folder)
@@ -117,8 +126,15 @@ def _pairs(videos: dict[str, list[str]], names: list[str], n_pairs: int, rng: np
         first, second = videos[names[0]][number], videos[names[1]][order_b[number]]
         swap = bool(rng.integers(2))
         left, right = (second, first) if swap else (first, second)
-        pairs.append({"pair": number, "left": left, "right": right,
-                      "left_model": names[1] if swap else names[0], "right_model": names[0] if swap else names[1]})
+        pairs.append(
+            {
+                "pair": number,
+                "left": left,
+                "right": right,
+                "left_model": names[1] if swap else names[0],
+                "right_model": names[0] if swap else names[1],
+            }
+        )
     return pairs
 
 

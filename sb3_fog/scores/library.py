@@ -33,10 +33,13 @@ HALFCHEETAH_FLIP_ANGLE = 1.57  # rad: the paper's LLM-written threshold (90 degr
 
 #: Where the ready scores read when no env says otherwise: the layouts of sb3_fog's envs.
 HALFCHEETAH_COORDINATES = StateCoordinates(
-    "sb3_fog/HalfCheetah-v0", "[x, z, pitch, 6 joint angles, 9 velocities]",
+    "sb3_fog/HalfCheetah-v0",
+    "[x, z, pitch, 6 joint angles, 9 velocities]",
     {"x": 0, "pitch": HALFCHEETAH_PITCH_INDEX, "x_velocity": HALFCHEETAH_X_VELOCITY_INDEX},
 )
-ANT_COORDINATES = StateCoordinates("sb3_fog/Ant-v0", "[x, y, z, quaternion (4), 8 joint angles, 14 velocities]", {"x": 0, "y": ANT_Y_INDEX})
+ANT_COORDINATES = StateCoordinates(
+    "sb3_fog/Ant-v0", "[x, y, z, quaternion (4), 8 joint angles, 14 velocities]", {"x": 0, "y": ANT_Y_INDEX}
+)
 POINT_COORDINATES = StateCoordinates("sb3_fog/PointNav-v0", "[x, y]", {"x": 0, "y": POINT_Y_INDEX})
 
 
@@ -144,7 +147,10 @@ def halfcheetah_front_tip_upright(alpha: float = 0.0) -> ReadyStateScore:
     """The paper's HalfCheetah score: 1 while ``|front-tip angle| <= 1.57``, ``alpha`` past it (for the
     rest of the episode once the cheetah has rolled; :func:`halfcheetah_front_tip_within_threshold`)."""
     return ReadyStateScore(
-        halfcheetah_front_tip_within_threshold, ("pitch",), HALFCHEETAH_COORDINATES, alpha=alpha,
+        halfcheetah_front_tip_within_threshold,
+        ("pitch",),
+        HALFCHEETAH_COORDINATES,
+        alpha=alpha,
         name="halfcheetah_front_tip_upright",
     )
 
@@ -152,7 +158,9 @@ def halfcheetah_front_tip_upright(alpha: float = 0.0) -> ReadyStateScore:
 def halfcheetah_not_flipped(alpha: float = 0.0) -> ReadyStateScore:
     """The cosine variant of the HalfCheetah score: 1 while upright (``cos(pitch) >= 0``), ``alpha``
     while upside down; a full roll gets the reward back (:func:`halfcheetah_is_upright`)."""
-    return ReadyStateScore(halfcheetah_is_upright, ("pitch",), HALFCHEETAH_COORDINATES, alpha=alpha, name="halfcheetah_not_flipped")
+    return ReadyStateScore(
+        halfcheetah_is_upright, ("pitch",), HALFCHEETAH_COORDINATES, alpha=alpha, name="halfcheetah_not_flipped"
+    )
 
 
 def ant_north(alpha: float = 0.0) -> ReadyStateScore:

@@ -70,9 +70,7 @@ def register_kitchen_envs() -> None:
 
 def kitchen_layouts() -> dict[str, StateLayout]:
     """:class:`sb3_fog.envs.StateLayout` of both kitchen ids: the end effector's x and y in ``info["true_state"]``."""
-    return {
-        env_id: StateLayout(position_dims=(0, 1), state_key="true_state", counts_tasks=True) for env_id in _KITCHEN_ENVS
-    }
+    return {env_id: StateLayout(position_dims=(0, 1), state_key="true_state", counts_tasks=True) for env_id in _KITCHEN_ENVS}
 
 
 KITCHEN_LAYOUTS: dict[str, StateLayout] = kitchen_layouts()
