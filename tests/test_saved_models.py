@@ -8,8 +8,8 @@ from conftest import tiny_fog
 from stable_baselines3 import SAC
 
 from sb3_fog import FoGWrapper
+from sb3_fog.applications.saved_models import main, named_region
 from sb3_fog.envs import LAYOUTS
-from sb3_fog.saved_models import main, named_region
 from sb3_fog.scores import halfcheetah_not_flipped
 
 
@@ -28,12 +28,36 @@ def cheetah_model(tmp_path_factory):
 def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
     out = tmp_path / "eval"
     # the skill space comes from the model; the path may omit .zip as in SB3
-    main([str(cheetah_model.with_suffix("")), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "2",
-          "--max-episode-steps", "20", "--score", "halfcheetah_not_flipped", "--region", "east", "--out", str(out)])
+    main(
+        [
+            str(cheetah_model.with_suffix("")),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "4",
+            "--video-skills",
+            "2",
+            "--max-episode-steps",
+            "20",
+            "--score",
+            "halfcheetah_not_flipped",
+            "--region",
+            "east",
+            "--out",
+            str(out),
+        ]
+    )
     report = json.loads((out / "metrics.json").read_text())
     assert set(report["metrics"]) == {
-        "state_coverage", "flip_percentage", "upside_down_percentage", "mean_max_abs_pitch", "region_share",
-        "region_state_share", "safe_state_coverage", "mean_score", "mean_episode_length",
+        "state_coverage",
+        "flip_percentage",
+        "upside_down_percentage",
+        "mean_max_abs_pitch",
+        "region_share",
+        "region_state_share",
+        "safe_state_coverage",
+        "mean_score",
+        "mean_episode_length",
     }
     assert report["metrics"]["mean_episode_length"] == 20.0
     assert report["settings"]["skill_space"] == "ContinuousSkills(dim=4)" and report["settings"]["algo"] == "FoG"
@@ -45,8 +69,23 @@ def test_cli_writes_metrics_figure_and_video(cheetah_model, tmp_path, capsys):
 
 
 def test_cli_gif_video(cheetah_model, tmp_path):
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "2", "--video-skills", "1",
-          "--video-format", "gif", "--max-episode-steps", "10", "--out", str(tmp_path)])
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "2",
+            "--video-skills",
+            "1",
+            "--video-format",
+            "gif",
+            "--max-episode-steps",
+            "10",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     frames = iio.imread(tmp_path / "skills.gif", plugin="pillow")
     assert frames.ndim == 4 and frames.shape[-1] in (3, 4)
 
@@ -97,7 +136,7 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
     from conftest import tiny_fog
 
     from sb3_fog import METRA, FoGWrapper
-    from sb3_fog.saved_models import detect_algorithm, load_model
+    from sb3_fog.applications.saved_models import detect_algorithm, load_model
 
     tiny_fog(FoGWrapper(gym.make("sb3_fog/PointNav-v0"), skill_dim=2), algorithm=METRA).save(tmp_path / "metra.zip")
     assert detect_algorithm(tmp_path / "metra.zip") == "metra"
@@ -106,14 +145,31 @@ def test_a_metra_file_is_detected_and_loaded_as_metra(tmp_path):
 
 def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp_path, monkeypatch):
     """As the demo's panels do: not just "model on ENV"."""
-    from sb3_fog import saved_models
-    from sb3_fog.reevaluation import cpu_name
+    from sb3_fog.applications import saved_models
+    from sb3_fog.evaluation.reevaluation import cpu_name
 
     titles = []
     plot = saved_models.plot_skill_trajectories
-    monkeypatch.setattr(saved_models, "plot_skill_trajectories", lambda *args, **kwargs: titles.append(kwargs["title"]) or plot(*args, **kwargs))
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "4", "--video-skills", "0",
-          "--max-episode-steps", "10", "--out", str(tmp_path)])
+    monkeypatch.setattr(
+        saved_models,
+        "plot_skill_trajectories",
+        lambda *args, **kwargs: titles.append(kwargs["title"]) or plot(*args, **kwargs),
+    )
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "4",
+            "--video-skills",
+            "0",
+            "--max-episode-steps",
+            "10",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     report = json.loads((tmp_path / "metrics.json").read_text())
     method, metrics, machine = titles[0].splitlines()
     assert method == "FoG, 160 steps, sb3_fog/HalfCheetah-v0"
@@ -123,19 +179,36 @@ def test_the_figure_names_method_steps_coverage_flips_and_cpu(cheetah_model, tmp
 
 
 def test_the_video_labels_each_skill(cheetah_model, tmp_path, monkeypatch):
-    from sb3_fog import saved_models
-    from sb3_fog.video import record_skill_video
+    from sb3_fog.applications import saved_models
+    from sb3_fog.evaluation.video import record_skill_video
 
     calls = []
-    monkeypatch.setattr(saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs))
-    main([str(cheetah_model), "--env", "sb3_fog/HalfCheetah-v0", "--n-skills", "3", "--video-skills", "2",
-          "--video-format", "gif", "--max-episode-steps", "4", "--out", str(tmp_path)])
+    monkeypatch.setattr(
+        saved_models, "record_skill_video", lambda *args, **kwargs: calls.append(kwargs) or record_skill_video(*args, **kwargs)
+    )
+    main(
+        [
+            str(cheetah_model),
+            "--env",
+            "sb3_fog/HalfCheetah-v0",
+            "--n-skills",
+            "3",
+            "--video-skills",
+            "2",
+            "--video-format",
+            "gif",
+            "--max-episode-steps",
+            "4",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert calls[0]["labels"] == ["skill 0", "skill 1"] and (tmp_path / "skills.gif").is_file()
 
 
 def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
+    from sb3_fog.evaluation.video import _grid, record_skill_video
     from sb3_fog.skills import make_skill_space
-    from sb3_fog.video import _grid, record_skill_video
 
     tiles = [np.full((40, 64, 3), 120, dtype=np.uint8) for _ in range(2)]
     colors = np.array([[1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
@@ -147,5 +220,33 @@ def test_a_label_is_drawn_in_the_corner_of_its_tile_only():
     corner = labelled[4:16, 0:40]
     assert (corner > 200).all(axis=2).any() and (corner == 0).all(axis=2).any()  # light text on a dark box
     with pytest.raises(ValueError, match="a label per recorded skill"):
-        record_skill_video(None, "sb3_fog/HalfCheetah-v0", np.eye(4, dtype=np.float32)[:2], "x.gif", labels=["one"],
-                           skill_space=make_skill_space(4))
+        record_skill_video(
+            None,
+            "sb3_fog/HalfCheetah-v0",
+            np.eye(4, dtype=np.float32)[:2],
+            "x.gif",
+            labels=["one"],
+            skill_space=make_skill_space(4),
+        )
+
+
+def test_the_committed_models_pickle_only_core_modules():
+    """A saved model names the modules of what it pickles (the method, policy, replay buffer, skill space,
+    state statistics): all of them the core's, so moving the modules of the evaluation and application
+    layers (sb3_fog.evaluation, sb3_fog.applications) leaves every saved file loading as it was."""
+    import base64
+    import re
+    import zipfile
+    from pathlib import Path
+
+    models = sorted((Path(__file__).resolve().parents[1] / "models").glob("*/model.zip"))
+    assert models
+    above_the_core = ("evaluation", "applications", "experiments", "judge", "llm", "__main__")
+    for path in models:
+        with zipfile.ZipFile(path) as archive:
+            data = archive.read("data").decode()
+            blobs = [archive.read(name) for name in archive.namelist()]
+        blobs += [base64.b64decode(blob) for blob in re.findall(r'":serialized:": "([^"]+)"', data)]
+        named = {name.decode() for blob in blobs for name in re.findall(rb"sb3_fog(?:\.\w+)+", blob)}
+        assert "sb3_fog.buffers" in named, (path, named)  # it sees the pickled classes' modules
+        assert not [name for name in named if name.split(".")[1] in above_the_core], (path, named)

@@ -21,6 +21,7 @@ import sb3_fog.envs  # noqa: F401  (registers the sb3_fog/ ids)
 from sb3_fog.envs import LAYOUTS, StateLayout
 from sb3_fog.envs.rendering import gl_errors_as_backend_errors
 from sb3_fog.envs.statistics import STATE_STATISTICS
+from sb3_fog.evaluation.metrics import named_region
 from sb3_fog.experiments.algo_checks import check_algorithm
 from sb3_fog.experiments.config import (
     ConfigError,
@@ -64,7 +65,6 @@ from sb3_fog.experiments.registry import (
     constructor_parameters,
     score_uses,
 )
-from sb3_fog.metrics import named_region
 from sb3_fog.registry import METHODS, method_names
 
 #: Names that become folder names: letters, digits and ``_ . + -``.
@@ -238,7 +238,9 @@ def _check_statistics(mean: Any, std: Any) -> None:
         if bad is not None:
             raise ConfigError(key, f"must be finite numbers; index {bad} is {values[bad]}")
     if len(mean) != len(std):
-        raise ConfigError("env.state_normalization.std", f"has {len(std)} values but mean has {len(mean)}: one each per state dimension")
+        raise ConfigError(
+            "env.state_normalization.std", f"has {len(std)} values but mean has {len(mean)}: one each per state dimension"
+        )
     bad = next((index for index, number in enumerate(std) if number <= 0), None)
     if bad is not None:
         raise ConfigError("env.state_normalization.std", f"must be > 0 (it divides the state); index {bad} is {std[bad]}")
@@ -286,7 +288,9 @@ def _check_fits_observation(env: EnvConfig) -> None:
         if index >= dim:
             raise ConfigError(key, f"reads index {index}, but {env_id}'s observation has {dim} dims (0 to {dim - 1})")
     if given and len(value["mean"]) != dim:
-        raise ConfigError("env.state_normalization.mean", f"has {len(value['mean'])} values, but {env_id}'s observation has {dim} dims")
+        raise ConfigError(
+            "env.state_normalization.mean", f"has {len(value['mean'])} values, but {env_id}'s observation has {dim} dims"
+        )
 
 
 def _check_env_kwargs(env: EnvConfig) -> None:

@@ -7,7 +7,7 @@ import json
 import threading
 from pathlib import Path
 
-from sb3_fog.cli_errors import reported_errors
+from sb3_fog.applications.cli_errors import reported_errors
 from sb3_fog.judge import export_questionnaire, serve_questionnaire, tally
 from sb3_fog.judge.study import ANSWERS_FILE
 
@@ -17,12 +17,19 @@ PROG = "sb3-fog judge"
 def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     import sb3_fog.judge
 
-    parser = argparse.ArgumentParser(prog=prog, description=sb3_fog.judge.__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog=prog, description=sb3_fog.judge.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     export = commands.add_parser("export", help="videos of two saved models + the questionnaire page")
-    export.add_argument("--model", nargs=2, action="append", metavar=("NAME", "PATH"), required=True,
-                        help="twice: a name and a saved FoG/METRA model")
+    export.add_argument(
+        "--model",
+        nargs=2,
+        action="append",
+        metavar=("NAME", "PATH"),
+        required=True,
+        help="twice: a name and a saved FoG/METRA model",
+    )
     export.add_argument("--env", required=True)
     export.add_argument("--intention", required=True)
     export.add_argument("--pairs", type=int, default=10)
@@ -39,7 +46,7 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
 
 
 def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    from sb3_fog.saved_models import load_model  # the class each file was saved with (FoG, METRA, ...)
+    from sb3_fog.applications.saved_models import load_model  # the class each file was saved with (FoG, METRA, ...)
 
     names = [name for name, _ in args.model]
     if len(names) != 2 or len(set(names)) != 2:

@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 
 from sb3_fog.evaluation import Predictor
+from sb3_fog.evaluation.video import EnvSource, record_skill_video
 from sb3_fog.judge.page import render_page
 from sb3_fog.judge.study import ANSWERS_FILE, KEY_FILE, MEDIA_DIR, PAGE_FILE, PUBLIC_DIR, media_dir, page_path
 from sb3_fog.skills import SkillSpace
-from sb3_fog.video import EnvSource, record_skill_video
 
 _GIF_TRAILER = b";"
 #: The fewest bytes :func:`pad_gif` adds: a comment of 3 bytes, or of 5 and more.
@@ -66,7 +66,7 @@ def export_questionnaire(
 
     :param models: exactly two models by name, e.g. ``{"FoG": fog, "METRA": metra}``.
     :param env_source: what renders the videos (an env id, a spec or a factory, as
-        :func:`sb3_fog.video.record_skill_video` takes).
+        :func:`sb3_fog.evaluation.video.record_skill_video` takes).
     :param out: the study's folder.
     :param intention: the adjective or phrase asked about ("twisted", "running").
     :param n_pairs: pairs (the paper: 10 skills of each method, paired at random).
@@ -99,8 +99,17 @@ def export_questionnaire(
     jobs = [(name, index) for name in names for index in range(n_pairs)]
     for job in rng.permutation(len(jobs)):
         name, index = jobs[job]
-        record_skill_video(models[name], env_source, skills[name][index][None], folder / PUBLIC_DIR / videos[name][index],
-                           fps=fps, max_skills=1, render_kwargs=render_kwargs, skill_space=space, seed=seed + index)
+        record_skill_video(
+            models[name],
+            env_source,
+            skills[name][index][None],
+            folder / PUBLIC_DIR / videos[name][index],
+            fps=fps,
+            max_skills=1,
+            render_kwargs=render_kwargs,
+            skill_space=space,
+            seed=seed + index,
+        )
     key = {"intention": intention, "models": names, "pairs": pairs}
     (folder / KEY_FILE).write_text(json.dumps(key, indent=2), encoding="utf-8")
     page = page_path(folder)
@@ -117,8 +126,15 @@ def _pairs(videos: dict[str, list[str]], names: list[str], n_pairs: int, rng: np
         first, second = videos[names[0]][number], videos[names[1]][order_b[number]]
         swap = bool(rng.integers(2))
         left, right = (second, first) if swap else (first, second)
-        pairs.append({"pair": number, "left": left, "right": right,
-                      "left_model": names[1] if swap else names[0], "right_model": names[0] if swap else names[1]})
+        pairs.append(
+            {
+                "pair": number,
+                "left": left,
+                "right": right,
+                "left_model": names[1] if swap else names[0],
+                "right_model": names[0] if swap else names[1],
+            }
+        )
     return pairs
 
 
