@@ -51,7 +51,7 @@ def test_every_entry_point_names_a_callable_and_every_id_has_a_layout():
     from gymnasium.envs.registration import load_env_creator
 
     ids = sorted(env_id for env_id in gym.registry if env_id.startswith("sb3_fog/"))
-    assert len(ids) == 11 and set(ids) == set(LAYOUTS)
+    assert len(ids) == 12 and set(ids) == set(LAYOUTS)
     for env_id in ids:
         entry_point = gym.spec(env_id).entry_point
         assert callable(load_env_creator(entry_point)), f"{env_id}: {entry_point}"
