@@ -117,3 +117,22 @@ def test_state_env_videos_follow_the_body(env_id):
     assert track >= 0 and env.unwrapped.mujoco_renderer.camera_id == track
     assert model.cam_mode[track] == mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["sb3_fog/HalfCheetah-v0", "sb3_fog/Ant-v0"])
+def test_rendering_first_then_training_does_not_crash(env_id):
+    # in a fresh process: a frame from Gymnasium's renderer (a GL context), then torch's first Adam
+    # step, which imports triton where it is installed; triton loaded after the GL context segfaults
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium as gym, torch, sb3_fog\n"
+        f"env = gym.make({env_id!r}, render_mode='rgb_array', width=32, height=32)\n"
+        "env.reset(seed=0); frame = env.render(); env.close()\n"
+        "p = torch.nn.Parameter(torch.zeros(2)); opt = torch.optim.Adam([p])\n"
+        "p.sum().backward(); opt.step(); print('ok', frame.shape)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "ok (32, 32, 3)" in done.stdout

@@ -68,7 +68,7 @@ def register_envs() -> None:
     )
     gym.register(
         id=ANT_ID,
-        entry_point="gymnasium.envs.mujoco.ant_v5:AntEnv",
+        entry_point="sb3_fog.envs.total_mass:AntEnv",  # Ant-v5, triton loaded before its first frame
         max_episode_steps=200,
         kwargs={
             "exclude_current_positions_from_observation": False,

@@ -108,15 +108,27 @@ def backend_available(backend: str) -> bool:
     return all(any(_library_available(name) for name in options) for options in _BACKEND_LIBRARIES[backend])
 
 
+@cache
 def load_triton_before_gl() -> None:
     """Import triton (if installed) before the first GL context; call before rendering starts.
 
     CUDA builds of torch import triton lazily, at the first optimizer step or compile. triton's bundled
     LLVM segfaults when it loads after Mesa's software renderer (llvmpipe, behind EGL and osmesa) is
-    in the process; loaded first, both work. Where triton is not installed this does nothing.
+    in the process; loaded first, both work. Where triton is not installed this does nothing. Cached:
+    only the first call looks.
     """
     if importlib.util.find_spec("triton") is not None:
         import triton  # noqa: F401
+
+
+class TritonBeforeRendering:
+    """Mixin for a Gymnasium MuJoCo env: :func:`load_triton_before_gl` before its first ``render()``,
+    whose GL context Gymnasium's own renderer opens. Without it, ``gym.make(id, render_mode="rgb_array")``,
+    a render, and then a model's first Adam step (torch imports triton there) crash the process."""
+
+    def render(self) -> Any:
+        load_triton_before_gl()
+        return super().render()  # type: ignore[misc]
 
 
 def _has_display() -> bool:

@@ -1,4 +1,5 @@
-"""Gymnasium's HalfCheetah without MuJoCo 4's "settotalmass is deprecated" message, and the same model.
+"""Gymnasium's HalfCheetah without MuJoCo 4's "settotalmass is deprecated" message, and the same model;
+and both state bodies (HalfCheetah, Ant) safe to render before training (triton first).
 
 Gymnasium's ``half_cheetah.xml`` asks the compiler to scale the body masses to 14 kg
 (``settotalmass="14"``); MuJoCo 4 still does it but prints a deprecation warning at every env
@@ -14,7 +15,10 @@ import re
 from pathlib import Path
 
 import mujoco
+from gymnasium.envs.mujoco.ant_v5 import AntEnv as GymnasiumAntEnv
 from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv as GymnasiumHalfCheetahEnv
+
+from sb3_fog.envs.rendering import TritonBeforeRendering
 
 _TOTAL_MASS = re.compile(r'\s+settotalmass="([^"]+)"')
 
@@ -35,8 +39,9 @@ def load_model(path: str | Path) -> mujoco.MjModel:
     return model
 
 
-class HalfCheetahEnv(GymnasiumHalfCheetahEnv):
-    """Gymnasium's ``HalfCheetahEnv`` (v5), its model compiled by :func:`load_model`; otherwise unchanged."""
+class HalfCheetahEnv(TritonBeforeRendering, GymnasiumHalfCheetahEnv):
+    """Gymnasium's ``HalfCheetahEnv`` (v5), its model compiled by :func:`load_model`, triton loaded
+    before its first frame (:class:`~sb3_fog.envs.rendering.TritonBeforeRendering`); otherwise unchanged."""
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = load_model(self.fullpath)
@@ -44,3 +49,8 @@ class HalfCheetahEnv(GymnasiumHalfCheetahEnv):
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
+
+
+class AntEnv(TritonBeforeRendering, GymnasiumAntEnv):
+    """Gymnasium's ``AntEnv`` (v5) with triton loaded before its first frame
+    (:class:`~sb3_fog.envs.rendering.TritonBeforeRendering`); otherwise unchanged (its XML sets no total mass)."""
