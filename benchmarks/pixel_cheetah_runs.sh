@@ -18,7 +18,7 @@
 # Frozen checkout and environment variables as in paper_budget_runs.sh (COMMIT, FROZEN, RUNS, PYTHON).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-COMMIT=${COMMIT:-PLACEHOLDER}
+COMMIT=${COMMIT:-168c409}
 FROZEN=${FROZEN:-/work/frozen/sb3_fog-$COMMIT}
 RUNS=${RUNS:-/work/runs/pixel_cheetah}
 PYTHON=${PYTHON:-$here/.venv/bin/python}
