@@ -3,12 +3,15 @@ to reach a goal g ~ U[-10, 10] along x (reward 10 when within 1 of it, which end
 
 For each saved skill model (``--model NAME PATH``, e.g. the FoG and METRA runs of
 ``sb3-fog sweep configs/sweeps/halfcheetah_noflip.yaml``) it trains ``--seeds`` controllers (stock
-SB3 SAC, 2 x 256, one gradient step per skill choice) for ``--steps`` skill choices and then measures
-the success rate over ``--eval-episodes`` fresh goals (deterministic controller). The controller sees
-the state, the goal and the share of the episode left (``SkillSelection(time_left=True)``;
-``--no-time-left`` for the paper's ``[state, goal]``). Several ``--model`` with one NAME (e.g. the
-three seeds' models of a method) are pooled in the summary. Appends one JSON line per controller to
-``benchmarks/results/downstream_controller.jsonl``.
+SB3 SAC, 2 x 256, one gradient step per skill choice) for ``--steps`` skill choices, measuring the
+success rate over ``--eval-episodes`` fresh goals (deterministic controller, the same goals each
+time) before training and every ``--eval-every`` skill choices: how fast the controller adapts, which
+is what the paper's downstream figure shows, and the final rate. The controller sees the paper's
+``[state, goal]``; ``--time-left`` adds the share of the episode left (``SkillSelection(time_left=True)``,
+a documented variant: with it time-limit truncations are part of the state). Several ``--model`` with
+one NAME (e.g. the three seeds' models of a method) are pooled in the summary. Appends one JSON line
+per controller to ``benchmarks/results/downstream_controller.jsonl`` (the success curve in
+``success_curve``: ``[controller steps, rate]`` pairs).
 
     python benchmarks/downstream_controller.py --steps 3000 --seeds 0 \\
         --model fog runs/halfcheetah_noflip/default-fog-seed0/model.zip \\
@@ -76,7 +79,8 @@ def rollouts(controller: SAC, env: SkillSelection, episodes: int, seed: int) -> 
 
 
 def run(
-    name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool, ent_coef: str, show: int
+    name: str, path: str, seed: int, steps: int, eval_episodes: int, preset: bool, time_left: bool, ent_coef: str, show: int,
+    eval_every: int = 0,
 ) -> dict:
     model = load_model(path)
     statistics = getattr(model, "state_normalization", None) or (preset_statistics(HALFCHEETAH_ID) if preset else None)
@@ -92,9 +96,15 @@ def run(
         device="cpu",
         verbose=0,
     )
-    before = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
-    controller.learn(steps)
-    after = success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
+    def measured() -> float:
+        return success_rate(controller, make_task(model, statistics, time_left), eval_episodes, seed=10_000)
+
+    curve = [[0, measured()]]
+    chunk = eval_every if 0 < eval_every < steps else steps
+    while controller.num_timesteps < steps:  # chunks of one learn call: the episode in progress carries on
+        controller.learn(min(chunk, steps - controller.num_timesteps), reset_num_timesteps=False)
+        curve.append([controller.num_timesteps, measured()])
+    before, after = curve[0][1], curve[-1][1]
     row = {
         "skills": name,
         "model": path,
@@ -105,6 +115,7 @@ def run(
         "ent_coef": ent_coef,
         "success_before_training": before,
         "success_rate": after,
+        "success_curve": curve,
         "eval_episodes": eval_episodes,
         "minutes": (time.perf_counter() - started) / 60,
     }
@@ -113,8 +124,8 @@ def run(
     return row
 
 
-def summary() -> None:
-    rows = [json.loads(line) for line in RESULTS.read_text().splitlines() if line.strip()]
+def summary(path: Path = RESULTS) -> None:
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
     print(
         "| skills | time left seen | entropy coefficient | controller steps | skill models | controllers (seeds) | success rate (mean +- std) "
         "| untrained controller |"
@@ -136,6 +147,16 @@ def summary() -> None:
             f"| {name} | {'yes' if time_left else 'no'} | {ent_coef} | {steps} | {models} | {len(picked)} ({seeds}) | {rates.mean():.1f}% +- {rates.std():.1f} "
             f"| {before.mean():.1f}% |"
         )
+    curves = [row for row in rows if "success_curve" in row]
+    if curves:
+        print("\nSuccess rate against controller steps (mean +- std over the controllers that measured that step):\n")
+        print("| skills | time left seen | controller steps | success rate |")
+        print("|---|---|---:|---|")
+        for key in dict.fromkeys(group(row) for row in curves):
+            picked = [row for row in curves if group(row) == key]
+            for step in sorted({point[0] for row in picked for point in row["success_curve"]}):
+                rates = np.array([rate for row in picked for at, rate in row["success_curve"] if at == step]) * 100
+                print(f"| {key[0]} | {'yes' if key[1] else 'no'} | {step} | {rates.mean():.1f}% +- {rates.std():.1f} ({len(rates)}) |")
 
 
 def main() -> None:
@@ -148,9 +169,12 @@ def main() -> None:
         "--preset", action="store_true", help="the models saw preset-normalised states but do not store their statistics"
     )
     parser.add_argument(
-        "--no-time-left",
+        "--time-left",
         action="store_true",
-        help="the paper's [state, goal] observation, time-limit truncations bootstrapped (the first try)",
+        help="also show the controller the share of the episode left (a variant; default: the paper's [state, goal])",
+    )
+    parser.add_argument(
+        "--eval-every", type=int, default=500, metavar="N", help="measure the success rate every N skill choices (0: only at the end)"
     )
     parser.add_argument("--ent-coef", default="auto", help="SAC's entropy coefficient: auto (SB3's default) or a number")
     parser.add_argument(
@@ -161,9 +185,10 @@ def main() -> None:
         help="record the goal and the x after each choice of the first N eval goals",
     )
     parser.add_argument("--summary", action="store_true")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the JSON-lines file (default: benchmarks/results/downstream_controller.jsonl)")
     args = parser.parse_args()
     if args.summary:
-        summary()
+        summary(args.out)
         return
     th.set_num_threads(1)
     for seed in args.seeds:
@@ -175,12 +200,13 @@ def main() -> None:
                 args.steps,
                 args.eval_episodes,
                 args.preset,
-                not args.no_time_left,
+                args.time_left,
                 args.ent_coef,
                 args.show_rollouts,
+                args.eval_every,
             )
-            RESULTS.parent.mkdir(exist_ok=True)
-            with RESULTS.open("a") as file:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            with args.out.open("a") as file:
                 file.write(json.dumps(row) + "\n")
             print(json.dumps(row), flush=True)
 
