@@ -5,12 +5,16 @@
 # 3.2M env steps, 2 x 256, the 8 trajectories of an epoch in 8 envs, evaluations and checkpoints every
 # 100 epochs), seeds 0, 1, 2, two runs at a time (a 2-vCPU machine has two real cores):
 #
-#   1. METRA+, LSD, FR-SAC           sweeps/halfcheetah_baselines.yaml --methods metra_plus lsd fr_sac   9 runs
-#   2. DoDont, DoDont+               sweeps/halfcheetah_dodont.yaml                                      6 runs
-#   3. alpha = 0.5, 0.8              sweeps/halfcheetah_ablation_alpha.yaml --settings alpha0.5 alpha0.8 6 runs
-#   4. noise b = 0.1, 0.3, 0.5       sweeps/halfcheetah_ablation_noise.yaml --settings b0.1 b0.3 b0.5    9 runs
+#   1. FoG, METRA, METRA+, LSD, FR-SAC  sweeps/halfcheetah_baselines.yaml                               15 runs
+#   2. DoDont, DoDont+                  sweeps/halfcheetah_dodont.yaml                                   6 runs
+#   3. alpha = 0.5, 0.8                 sweeps/halfcheetah_ablation_alpha.yaml --settings alpha0.5 alpha0.8 6 runs
+#   4. noise b = 0.1, 0.3, 0.5          sweeps/halfcheetah_ablation_noise.yaml --settings b0.1 b0.3 b0.5  9 runs
+#   5. the downstream controller (benchmarks/downstream_controller.py) on each skill model of 1-2: one
+#      controller per model, 3,000 skill choices, the success rate every 500; the paper's [state, goal]
+#      observation, then the time-left variant
 #
-# FoG (alpha 0, b 0) and METRA are the faithful study's runs: same config, not rerun. DoDont's
+# FoG (alpha 0, b 0) and METRA are trained again on the same frozen code (the faithful study's settings;
+# its models are not kept, and the controller needs them), so every row is matched. DoDont's
 # instruction networks are made first, once, from the committed faithful models (FoG and METRA, seed
 # 4, 2,000 epochs: models/README.md): "do" = 4 skills of models/halfcheetah_noflip_fog that the
 # paper's score (halfcheetah_front_tip_upright, FoG's own) calls upright throughout, "don't" = the 4
@@ -62,7 +66,21 @@ fi
 sweep() {  # NAME [ARGS]: one sweep file's runs (or a part) into RUNS, two at a time
     sb3_fog sweep "configs/sweeps/$1.yaml" --profile cpu --workers 2 --out "$RUNS" "${@:2}"
 }
-sweep halfcheetah_baselines --methods metra_plus lsd fr_sac
+sweep halfcheetah_baselines
 sweep halfcheetah_dodont
 sweep halfcheetah_ablation_alpha --settings alpha0.5 alpha0.8
 sweep halfcheetah_ablation_noise --settings b0.1 b0.3 b0.5
+
+mkdir -p "$RUNS/downstream"
+for variant in paper time_left; do  # one file per method and observation; a complete one is skipped
+    for method in fog metra metra_plus lsd dodont dodont_plus; do
+        out="$RUNS/downstream/${method}_$variant.jsonl"
+        [ -f "$out" ] && [ "$(wc -l < "$out")" -ge 3 ] && continue
+        rm -f "$out"
+        models=()
+        for seed in 0 1 2; do models+=(--model "$method" "$RUNS/default-$method-seed$seed/model.zip"); done
+        flag=(); [ "$variant" = time_left ] && flag=(--time-left)
+        (cd "$FROZEN" && OMP_NUM_THREADS=1 "$PYTHON" benchmarks/downstream_controller.py --steps 3000 --eval-every 500 \
+            --seeds 0 "${models[@]}" "${flag[@]}" --out "$out") >> "$log" 2>&1
+    done
+done
