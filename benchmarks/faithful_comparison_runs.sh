@@ -37,7 +37,7 @@
 # interpreter with sb3_fog's dependencies; its own sb3_fog is shadowed by the frozen checkout's).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-COMMIT=${COMMIT:-7f8cefe}
+COMMIT=${COMMIT:-bb7e5ff}
 FROZEN=${FROZEN:-/work/frozen/sb3_fog-$COMMIT}
 RUNS=${RUNS:-/work/runs/faithful_comparison}
 PYTHON=${PYTHON:-$here/.venv/bin/python}
