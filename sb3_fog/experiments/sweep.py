@@ -117,6 +117,21 @@ def is_sweep_file(data: Mapping[str, Any]) -> bool:
     return "base" in data
 
 
+def _part_of(grid: dict[Any, Any], chosen: Sequence[Any] | None, key: str, path: Path) -> dict[Any, Any]:
+    """The entries of ``grid`` (a sweep's methods or settings, by name) that ``chosen`` names, in the
+    grid's order; all of them for ``None``. Names compare as text (a YAML setting may be a number).
+
+    :raises ConfigError: ``chosen`` names one the grid does not have.
+    """
+    if chosen is None:
+        return grid
+    wanted = set(map(str, chosen))
+    unknown = sorted(wanted - set(map(str, grid)))
+    if unknown:
+        raise ConfigError(key, f"{unknown} are not {key} of sweep {path} (it has {sorted(map(str, grid))})")
+    return {name: extra for name, extra in grid.items() if str(name) in wanted}
+
+
 def expand_sweep(
     path: str | Path,
     profile: str | None = None,
@@ -155,17 +170,8 @@ def expand_sweep(
     cli = [parse_assignment(text) for text in overrides]
     grid_methods = sweep.methods if sweep.methods is not None else [base.get("method")]
     method_overrides = grid_methods if isinstance(grid_methods, dict) else {method: {} for method in grid_methods}
-    if methods is not None:
-        unknown = sorted(set(methods) - set(method_overrides))
-        if unknown:
-            raise ConfigError("methods", f"{unknown} are not methods of sweep {path} (it has {sorted(method_overrides)})")
-        method_overrides = {method: extra for method, extra in method_overrides.items() if method in methods}
-    grid_settings = sweep.settings
-    if settings is not None:
-        unknown = sorted(set(map(str, settings)) - set(map(str, grid_settings)))
-        if unknown:
-            raise ConfigError("settings", f"{unknown} are not settings of sweep {path} (it has {sorted(map(str, grid_settings))})")
-        grid_settings = {setting: extra for setting, extra in grid_settings.items() if str(setting) in set(map(str, settings))}
+    method_overrides = _part_of(method_overrides, methods, "methods", path)
+    grid_settings = _part_of(sweep.settings, settings, "settings", path)
     runs = []
     for setting, setting_overrides in grid_settings.items():
         # Seeds outermost within a setting: a sweep stopped halfway leaves whole seeds of every method.

@@ -101,7 +101,11 @@ class FloorColourScore(Score):
         return frames[:, -rows:].reshape(len(frames), -1, 3).mean(axis=1) / 255.0
 
     def score_batch(self, states: np.ndarray) -> np.ndarray:
-        colours = _chromaticity(self.floor_colours(states))
+        return self.scores_of_colours(self.floor_colours(states))
+
+    def scores_of_colours(self, colours: np.ndarray) -> np.ndarray:
+        """The scores of floor colours ``(B, 3)`` in [0, 1] (as :meth:`floor_colours` gives them)."""
+        colours = _chromaticity(colours)
         distances = np.linalg.norm(colours[:, None, :] - self._references[None], axis=-1)
         # the nearest desirable and the nearest undesirable colour play CLIP's two texts: similarity
         # = -distance, shape (B, 1 intention, 2), through the same binary / softmax rule as CLIP
@@ -175,7 +179,10 @@ class OverheadFloorColourScore(FloorColourScore):
     def floor_colours(self, frames: np.ndarray) -> np.ndarray:
         """The mean RGB colour (in [0, 1]) of the ring around the agent in each newest frame, shape ``(B, 3)``."""
         frames = latest_frame(frames)
-        agents, _ = self._agent_pixels(frames)
+        return self._ring_colours(frames, self._agent_pixels(frames)[0])
+
+    def _ring_colours(self, frames: np.ndarray, agents: np.ndarray) -> np.ndarray:
+        """The mean RGB colour (in [0, 1]) of the ring around each frame's agent pixel ``agents[i]``."""
         rows = np.arange(frames.shape[1])[None, :, None] - agents[:, 0, None, None]
         columns = np.arange(frames.shape[2])[None, None, :] - agents[:, 1, None, None]
         distance = np.sqrt(rows**2 + columns**2)
@@ -184,8 +191,9 @@ class OverheadFloorColourScore(FloorColourScore):
         return total / ring.sum(axis=(1, 2))[:, None] / 255.0
 
     def score_batch(self, states: np.ndarray) -> np.ndarray:
-        scores = super().score_batch(states)
-        _, seen = self._agent_pixels(latest_frame(states))
+        frames = latest_frame(states)
+        agents, seen = self._agent_pixels(frames)  # once per batch: the ring and the visibility both need it
+        scores = self.scores_of_colours(self._ring_colours(frames, agents))
         scores[~seen] = self.alpha if self.mode == "binary" else 0.0
         return scores
 
