@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-RGB = tuple[float, float, float]
+from sb3_fog.envs.pixel.floors import RGB
 
 
 def _floor_image(size: int, floor: tuple[RGB, RGB]) -> np.ndarray:
@@ -21,7 +21,7 @@ def _floor_image(size: int, floor: tuple[RGB, RGB]) -> np.ndarray:
         raise ValueError(f"floor must be two RGB colours in [0, 1] (north, south), got {floor!r}")
     # row r's centre lies at y = extent * (1 - 2 (r + 0.5) / size): north for the first size / 2 rows
     north = (np.arange(size) + 0.5 < size / 2)[:, None, None]
-    return np.where(north, colours[0], colours[1]) * np.ones((size, size, 3), np.float32) * 255.0
+    return np.broadcast_to(np.where(north, colours[0], colours[1]), (size, size, 3)) * np.float32(255.0)
 
 
 class PointNavEnv(gym.Env):

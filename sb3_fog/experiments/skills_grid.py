@@ -54,7 +54,7 @@ def skills_grid(groups: list[Any], path: str | Path, random_row: bool = True) ->
     :return: the path, or ``None`` when no run kept its model.
     """
     rows: list[tuple[str, list[Panel]]] = []
-    missing: dict[str, list[int]] = {}  # label -> seeds whose run kept no model
+    missing: set[int] = set()  # seeds of runs that kept no model (their panel says so)
     for group in groups:
         panels = []
         for report in sorted(group.reports, key=lambda report: int(report["seed"])):
@@ -63,7 +63,7 @@ def skills_grid(groups: list[Any], path: str | Path, random_row: bool = True) ->
                 config, _, evaluation = evaluate_run_folder(folder)
                 panels.append((int(report["seed"]), folder, config, evaluation))
             else:
-                missing.setdefault(group.label, []).append(int(report["seed"]))
+                missing.add(int(report["seed"]))
         rows.append((group.label, panels))
     if not any(panels for _, panels in rows):
         return None
@@ -75,7 +75,7 @@ def skills_grid(groups: list[Any], path: str | Path, random_row: bool = True) ->
                     config, _, evaluation = evaluate_run_folder(folder, random_actions=True)
                     seen[seed] = (seed, folder, config, evaluation)
         rows.insert(0, ("random actions", [seen[seed] for seed in sorted(seen)]))
-    seeds = sorted({seed for _, panels in rows for seed, *_ in panels} | {seed for lost in missing.values() for seed in lost})
+    seeds = sorted({seed for _, panels in rows for seed, *_ in panels} | missing)
     layout = state_layout(next(panels for _, panels in rows if panels)[0][2].env)
     two_d = len(layout.position_dims) == 2
     limits = _shared_limits(rows, layout) if two_d else None
